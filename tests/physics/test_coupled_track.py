@@ -40,23 +40,27 @@ def test_static_start_on_the_deflected_track(car, track):
                                sim.wheel_out[:, M.WO_VERTICAL_FORCE], rtol=1e-12)  # fmt: skip
 
 
-KNOWN_INSTABILITY = pytest.mark.xfail(
-    strict=True,
-    reason="explicit steady creep damping f22/V on the light rail head oscillates at the step "
-    "frequency; creep relaxation (tau = a / V) is the fix (README, track coupling)",
-)
-
-
-@KNOWN_INSTABILITY
-@pytest.mark.parametrize("speed", [30.0, 83.3])
-def test_coupled_flexible_track_is_quiet_on_perfect_track(car, speed):
-    """On perfect tangent track the lateral rail loads stay near their static few hundred N."""
-    sim = Simulation(car, speed=speed, track="flexible")
+@pytest.mark.parametrize("track", ["flexible", "lumped"])
+@pytest.mark.parametrize("speed", [10.0, 30.0, 83.3])
+def test_coupled_track_is_quiet_on_perfect_track(car, speed, track):
+    """On perfect tangent track the lateral rail loads stay near their static few hundred N.
+    With steady creep the explicit creep damping f22 / V on the light rail head oscillated at
+    the step frequency (+-15 kN); the relaxation's stability floor (contact/wheel.py) holds it
+    at every speed."""
+    sim = Simulation(car, speed=speed, track=track)
     res = sim.run(0.1, record_rate=10000)
     assert np.max(np.abs(res.wheel[:, :, M.WO_LATERAL_FORCE])) < 2e3
 
 
-@KNOWN_INSTABILITY
+def test_steady_creep_on_the_modal_rail_is_the_known_instability(car):
+    """The reason for the floor, kept visible: relaxation off, the same run oscillates."""
+    from vtenv.physics.contact.model import ContactModel
+
+    sim = Simulation(car, speed=30.0, track="flexible", contact=ContactModel(relaxation=False))
+    res = sim.run(0.05, record_rate=10000)
+    assert np.max(np.abs(res.wheel[:, :, M.WO_LATERAL_FORCE])) > 5e3
+
+
 def test_sleeper_passing_modulates_the_wheel_load(car):
     """At speed the loads cross discrete supports (point stiffness differs over a sleeper and
     mid-bay): a parametric excitation at V / 0.6 m, a few per cent of the load."""
@@ -98,7 +102,6 @@ def test_dipped_joint_lift_off_and_impact(car):
     assert np.all(np.isfinite(res.q))
 
 
-@KNOWN_INSTABILITY
 def test_a_long_run_costs_the_same_and_stays_in_equilibrium(car):
     """The segment follows the car (a shift every 0.6 m): 250 m at 300 km/h, no drift."""
     sim = Simulation(car, speed=300 / 3.6, track="flexible")

@@ -75,12 +75,22 @@ def test_hunting_above_critical_speed_and_decay_below():
 
 
 def test_zhai_method_matches_a_reference_integrator():
-    sim = Simulation(load("high_speed_car"), speed=60.0)
-    sim.perturb(V.WHEELSET_1, V.LATERAL, 0.002)
-    sim.perturb(V.CARBODY, V.LATERAL, 0.005)
-    q_ref, _ = reference_run(sim, 0.05)
-    sim.run(0.05)
-    assert np.max(np.abs(sim.q - q_ref)) < 2e-6
+    """Steady creep (the reference integrates no creep state): Zhai at 1e-4 s against DOP853;
+    then the default relaxed creep (tau = a / V ~ 0.1 ms) stays close to the steady one."""
+    from vtenv.physics.contact.model import ContactModel
+
+    car = load("high_speed_car")
+    sims = [Simulation(car, speed=60.0, contact=ContactModel(relaxation=relax))
+            for relax in (False, True)]  # fmt: skip
+    for sim in sims:
+        sim.perturb(V.WHEELSET_1, V.LATERAL, 0.002)
+        sim.perturb(V.CARBODY, V.LATERAL, 0.005)
+        sim.evaluate()
+    q_ref, _ = reference_run(sims[0], 0.05)
+    for sim in sims:
+        sim.run(0.05)
+    assert np.max(np.abs(sims[0].q - q_ref)) < 2e-6
+    assert np.max(np.abs(sims[1].q - q_ref)) < 1e-5
 
 
 def test_config_errors_name_the_field():

@@ -274,3 +274,59 @@ def test_forward_velocity_perturbation_is_longitudinal_creepage(s1002):
     p0 = primary(s1002.contact(LEFT, SPEED, base, rail(), params)[0])
     p1 = primary(s1002.contact(LEFT, SPEED, ws, rail(), params)[0])
     assert p1[L.CREEPAGE_X] - p0[L.CREEPAGE_X] == pytest.approx(-0.02 / SPEED, rel=1e-12)
+
+
+def _contact_with_state(pair, ws, params, creep_state, relax):
+    from vtenv.physics.contact.kalker import KALKER_TABLE
+    from vtenv.physics.contact.wheel import wheel_contact
+
+    patch = np.zeros((L.MAX_PATCHES, L.PATCH_SIZE))
+    load = np.zeros(L.LOAD_SIZE)
+    t = KALKER_TABLE
+    wheel_contact(LEFT, SPEED, ws, rail(), pair.wheel_table, pair.wheel_meta, pair.rail_table,
+                  pair.rail_meta, params, t.log_ratio, t.nu, t.values, t.slopes, patch, load,
+                  None, creep_state, relax)  # fmt: skip
+    return patch
+
+
+def test_creep_relaxation_lags_by_tau_a_over_v(s1002):
+    """From zero creep force, one step of dt = tau = a / V (no mobility: no stability floor)
+    reaches 1 - 1/e of the steady force; dt = 0 gives the steady force and stores it."""
+    params = ContactModel().params(0.46)
+    ws = loaded_state(s1002, LEFT, params)
+    ws[L.WS_LATERAL_RATE] = 0.04  # xi_y ~ 1e-3: unsaturated
+    steady_state = np.zeros((L.MAX_PATCHES, L.CREEP_STATE_SIZE))
+    steady = primary(_contact_with_state(s1002, ws, params, steady_state, np.zeros(L.RELAX_SIZE)))
+    k = int(np.argmax(steady_state[:, L.CREEP_STATE_FY] != 0.0))
+    assert steady_state[k, L.CREEP_STATE_FY] == steady[L.CREEP_FORCE_Y] != 0.0
+    relax = np.zeros(L.RELAX_SIZE)
+    relax[L.RELAX_DT] = steady[L.SEMI_AXIS_A] / SPEED
+    state0 = np.zeros((L.MAX_PATCHES, L.CREEP_STATE_SIZE))
+    lagged = primary(_contact_with_state(s1002, ws, params, state0, relax))
+    assert lagged[L.CREEP_FORCE_Y] == pytest.approx(
+        (1.0 - math.exp(-1.0)) * steady[L.CREEP_FORCE_Y], rel=1e-9
+    )
+    assert state0[k, L.CREEP_STATE_FY] == lagged[L.CREEP_FORCE_Y]
+    # the stability floor lengthens tau by sigma dt^2 beta f22 / V: a slower approach
+    relax[L.RELAX_RAIL_LATERAL] = 0.3  # 1/kg, a light rail head
+    floored = primary(_contact_with_state(s1002, ws, params, np.zeros_like(state0), relax))
+    assert 0.0 < floored[L.CREEP_FORCE_Y] / lagged[L.CREEP_FORCE_Y] < 0.9
+    # relaxation off: steady whatever the state
+    off = ContactModel(relaxation=False).params(0.46)
+    plain = primary(_contact_with_state(s1002, ws, off, np.zeros_like(state0), relax))
+    assert plain[L.CREEP_FORCE_Y] == steady[L.CREEP_FORCE_Y]
+
+
+def test_relaxed_creep_keeps_the_friction_limit_and_forgets_lifted_patches(s1002):
+    params = ContactModel().params(0.46)
+    ws = loaded_state(s1002, LEFT, params, load=20e3)
+    relax = np.zeros(L.RELAX_SIZE)
+    relax[L.RELAX_DT] = 1e-4
+    stale = np.full((L.MAX_PATCHES, L.CREEP_STATE_SIZE), 50e3)  # from a heavier load
+    patch = primary(_contact_with_state(s1002, ws, params, stale, relax))
+    tangential = math.hypot(patch[L.CREEP_FORCE_X], patch[L.CREEP_FORCE_Y])
+    assert tangential == pytest.approx(0.3 * patch[L.NORMAL_FORCE], rel=1e-12)
+    lifted = ws.copy()
+    lifted[L.WS_VERTICAL] += 1e-3
+    patch = _contact_with_state(s1002, lifted, params, stale, relax)
+    assert np.all(patch[:, L.NORMAL_FORCE] == 0.0) and np.all(stale == 0.0)

@@ -188,6 +188,19 @@ class Simulation:
         self._lumped_arrays = self._lumped or lumped_dummy
         self.rail_motion = np.zeros((V.N_WHEELS, CL.RS_STATE_SIZE))
         self.rail_loads = np.zeros((V.N_WHEELS, FT.RAIL_LOAD_SIZE))
+        # creep relaxation (contact/wheel.py): each wheel's creep forces carried over a step,
+        # the step and the mobilities bounding its stability floor
+        self.creep_state = np.zeros((V.N_WHEELS, CL.MAX_PATCHES, CL.CREEP_STATE_SIZE))
+        rail_mobility = (
+            (self._flexible or self._lumped).head_mobility()
+            if track != "rigid"
+            else (0.0, 0.0, 0.0)
+        )
+        self._relax = np.array(
+            [self.dt, *rail_mobility, 1.0 / self.tables.bodies[V.WHEELSET_1, M.BODY_MASS]]
+        )
+        self._steady = self._relax.copy()
+        self._steady[CL.RELAX_DT] = 0.0
         self._wheel_x = np.zeros(V.N_WHEELS)
         self.passive_yaw_dampers = bool(passive_yaw_dampers and vehicle.yaw_damper is not None)
         self.force = np.zeros(V.N_DOF)
@@ -308,6 +321,7 @@ class Simulation:
         for w, radius in zip(V.WHEELSETS, self._rolling_radius, strict=True):
             self.qd[V.dof(w, V.PITCH)] = self.speed * (1.0 / radius - 1.0 / r0)
         self.acc_prev = np.zeros(V.N_DOF)
+        self.creep_state[:] = 0.0
         self.damper_state = np.zeros(V.N_YAW_DAMPERS)
         self.damper_rate_prev = np.zeros(V.N_YAW_DAMPERS)
         self.active_force[:] = 0.0
@@ -339,6 +353,7 @@ class Simulation:
         if not hasattr(self, "_static"):
             self._static = self._static_equilibrium()
         self._set_static(*self._static)
+        self.evaluate()  # steady creep at the start: the relaxation's initial state
 
     def perturb(self, body: int, coordinate: int, value: float, rate: float = 0.0) -> None:
         """Set one coordinate (and its rate) from the equilibrium, e.g. an initial lateral kick."""
@@ -370,7 +385,8 @@ class Simulation:
             self.speed, self.q, self.qd, self.acc_prev, self.damper_state,
             self.damper_rate_prev, self.active_force, 1.0 if self.passive_yaw_dampers else 0.0,
             self._model, self.force, self.acc, self.damper_rate, self.damper_force,
-            self.wheel_out, self._work, self._track_tuple(), *records, rec_start, self._info,
+            self.wheel_out, self.creep_state, self._relax, self._work, self._track_tuple(),
+            *records, rec_start, self._info,
         )  # fmt: skip
         if status == STATUS_DIVERGED:
             step, index, value = int(self._info[0]), int(self._info[1]), self._info[2]
@@ -406,7 +422,9 @@ class Simulation:
         """Forces, accelerations, wheel outputs and rail loads at the current state, no step.
 
         Fills ``force``, ``acc``, ``damper_rate``, ``damper_force``, ``wheel_out`` and
-        ``rail_loads`` as a step would before integrating (e.g. for an observation at reset).
+        ``rail_loads`` as a step would before integrating (e.g. for an observation at reset),
+        with the steady creep forces, and sets the creep relaxation's state to them: the start
+        of a run from this state (reset calls it; call it after :meth:`perturb`).
         """
         from vtenv.physics.vehicle.model import vehicle_forces
 
@@ -424,7 +442,8 @@ class Simulation:
                        self.position, self.speed, bodies, elements, dv, dfv, d_s0, d_ds, design,
                        i_s0, i_ds, irr, wheel, wheel_meta, rail, rail_meta, cp, klr, knu, kval,
                        ksl, self.rail_motion, self.force, self.damper_rate, self.damper_force,
-                       self.wheel_out, self.rail_loads, *self._work)  # fmt: skip
+                       self.wheel_out, self.rail_loads, self.creep_state, self._steady,
+                       *self._work)  # fmt: skip
         np.divide(self.force, mass, out=self.acc)
 
     def _track_tuple(self):
@@ -479,10 +498,16 @@ def reference_run(sim: Simulation, duration: float, rtol: float = 1e-9, atol: fl
 
     if sim.track != "rigid":
         raise ValueError(f"reference_run: rigid track only (this simulation has {sim.track!r})")
+    if sim.contact.relaxation:
+        raise ValueError(
+            "reference_run: steady creep only (the simulation's contact has relaxation=True; "
+            "use ContactModel(relaxation=False) for the cross-check)"
+        )
     (bodies, elements, dv, dfv, d_s0, d_ds, design, i_s0, i_ds, irr, wheel, wheel_meta, rail,
      rail_meta, cp, klr, knu, kval, ksl, mass) = sim._model  # fmt: skip
     rail_motion = np.zeros((V.N_WHEELS, CL.RS_STATE_SIZE))
     rail_loads = np.zeros((V.N_WHEELS, FT.RAIL_LOAD_SIZE))
+    creep_state = np.zeros((V.N_WHEELS, CL.MAX_PATCHES, CL.CREEP_STATE_SIZE))
     n, nd = V.N_DOF, V.N_YAW_DAMPERS
     force = np.zeros(n)
     rate = np.zeros(nd)
@@ -496,7 +521,7 @@ def reference_run(sim: Simulation, duration: float, rtol: float = 1e-9, atol: fl
         vehicle_forces(q, qd, damper, sim.active_force, passive, s, sim.speed, bodies, elements,
                        dv, dfv, d_s0, d_ds, design, i_s0, i_ds, irr, wheel, wheel_meta, rail,
                        rail_meta, cp, klr, knu, kval, ksl, rail_motion, force, rate, dforce,
-                       wheel_out, rail_loads, *sim._work)  # fmt: skip
+                       wheel_out, rail_loads, creep_state, sim._steady, *sim._work)  # fmt: skip
         return np.concatenate([qd, force / mass, rate])
 
     y0 = np.concatenate([sim.q, sim.qd, sim.damper_state])

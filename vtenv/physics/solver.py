@@ -62,6 +62,8 @@ def integrate(
     damper_rate,
     damper_force,
     wheel_out,
+    creep_state,
+    relax,
     work,
     track,
     rec_t,
@@ -85,6 +87,8 @@ def integrate(
     same Zhai step (the flexible segment then follows the vehicle). Records go to rows
     rec_start, ... of the ``rec_*`` arrays. Returns (status, records written); on divergence
     ``info`` holds (step, dof index, value), the index counting the vehicle's 35 first.
+    ``creep_state`` and ``relax``: the creep relaxation (vehicle_forces_core), the state
+    advanced once per step.
     """
     (bodies, elements, damper_velocities, damper_forces, design_s0, design_ds, design,
      irr_s0, irr_ds, irregularity, wheel, wheel_meta, rail, rail_meta, contact_params,
@@ -111,8 +115,8 @@ def integrate(
             damper_velocities, damper_forces, design_s0, design_ds, design, irr_s0, irr_ds,
             irregularity, wheel, wheel_meta, rail, rail_meta, contact_params, k_log_ratio,
             k_nu, k_values, k_slopes, rail_motion, force, damper_rate, damper_force, wheel_out,
-            rail_loads, work_track, work_ws, work_rail, work_patch, work_load, work_irr,
-            work_body_track, scan,
+            rail_loads, creep_state, relax, work_track, work_ws, work_rail, work_patch,
+            work_load, work_irr, work_body_track, scan,
         )  # fmt: skip
         if track_kind == TRACK_FLEXIBLE:
             FT.track_derivatives(tq, tqd, rail_loads, wheel_x, tacc, flex_model, flex_work)

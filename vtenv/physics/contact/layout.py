@@ -126,4 +126,19 @@ CP_POISSON = 5  # -
 CP_PAPER_G = 6  # m/N^(2/3), the paper's G (eq 1) for this wheel radius and tread type
 CP_FASTSIM_NX = 7  # FASTSIM grid along x
 CP_FASTSIM_NY = 8  # FASTSIM grid along y
-CP_SIZE = 9
+CP_RELAXATION = 9  # 1.0: creep forces relax towards their steady value (wheel.py), 0.0: steady
+CP_RELAXATION_LENGTH = 10  # -, relaxation length in units of the semi-axis a (tau = l a / V)
+CP_SIZE = 11
+
+# --- creep relaxation (``creep_state[k, CREEP_*]`` of one wheel, ``relax[RELAX_*]``) -----------
+# Each wheel keeps the creep force of each zone (tread, flange) from one step to the next.
+CREEP_STATE_FX = 0  # N, longitudinal creep force on the wheel (e1)
+CREEP_STATE_FY = 1  # N, lateral creep force on the wheel (e2)
+CREEP_STATE_MZ = 2  # N m, spin moment on the wheel (e3)
+CREEP_STATE_SIZE = 3
+RELAX_DT = 0  # s, the time step; 0 means steady creep (and the state is set to it)
+RELAX_RAIL_LATERAL = 1  # 1/kg, bound on the rail head's instantaneous lateral mobility
+RELAX_RAIL_VERTICAL = 2  # 1/kg, the same, vertical
+RELAX_RAIL_ROLL = 3  # 1/(kg m^2), the same, roll about the torsion axis
+RELAX_WHEEL = 4  # 1/kg, the wheelset's lateral mobility (1 / its mass)
+RELAX_SIZE = 5

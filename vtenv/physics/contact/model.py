@@ -31,6 +31,8 @@ class ContactModel:
     | poisson | - | 0.28 | steel (model.md section 3: 0.28-0.3) |
     | tread | - | "lm" | tread type of the paper's G law: "lm" (worn type) or "conical" (TB) |
     | fastsim_grid | - | (24, 24) | FASTSIM elements along x and y |
+    | relaxation | - | True | creep forces lag their steady value, tau = l a / V (wheel.py) |
+    | relaxation_length | - | 1.0 | l, in semi-axes a (Knothe & Gross-Thebing 1986: of order a) |
 
     The shear modulus is derived, G = E / (2 (1 + nu)) (82 GPa for the defaults; model.md quotes
     ~80 GPa).
@@ -43,6 +45,8 @@ class ContactModel:
     poisson: float = 0.28
     tread: str = "lm"
     fastsim_grid: tuple[int, int] = (FASTSIM_NX_DEFAULT, FASTSIM_NY_DEFAULT)
+    relaxation: bool = True
+    relaxation_length: float = 1.0
 
     def __post_init__(self):
         choices = (("normal", NORMAL_MODELS), ("creep", CREEP_MODELS), ("tread", TREAD_CODES))
@@ -58,6 +62,11 @@ class ContactModel:
             raise ValueError(f"young = {self.young!r} Pa: expected a positive modulus")
         if not (math.isfinite(self.poisson) and 0.0 <= self.poisson < 0.5):
             raise ValueError(f"poisson = {self.poisson!r}: expected 0 <= nu < 0.5")
+        if not isinstance(self.relaxation, bool):
+            raise ValueError(f"relaxation = {self.relaxation!r}: expected true or false")
+        length = self.relaxation_length
+        if not (isinstance(length, int | float) and math.isfinite(length) and 0.0 < length <= 20):
+            raise ValueError(f"relaxation_length = {length!r}: expected 0 < l <= 20 (semi-axes a)")
         grid = tuple(self.fastsim_grid)
         if len(grid) != 2 or not all(isinstance(n, int | np.integer) and n >= 2 for n in grid):
             raise ValueError(f"fastsim_grid = {self.fastsim_grid!r}: expected two integers >= 2")
@@ -86,5 +95,7 @@ class ContactModel:
         params[L.CP_PAPER_G] = paper_G_coefficient(wheel_radius, TREAD_CODES[self.tread])
         params[L.CP_FASTSIM_NX] = self.fastsim_grid[0]
         params[L.CP_FASTSIM_NY] = self.fastsim_grid[1]
+        params[L.CP_RELAXATION] = 1.0 if self.relaxation else 0.0
+        params[L.CP_RELAXATION_LENGTH] = self.relaxation_length
         params.flags.writeable = False
         return params

@@ -8,7 +8,8 @@ For each zone (tread, flange) with a genuine minimum of the vertical gap (geomet
    removed) projected onto the contact normal (eqs 3, 4) gives the normal approach;
 2. normal force and ellipse: Hertz from the local curvatures, or the paper's G law (eq 1);
 3. creepages from the full relative velocities (eqs 5-14, creepage.py);
-4. creep forces: Kalker linear + saturation or FASTSIM (creep.py), never above mu N;
+4. creep forces: Kalker linear + saturation or FASTSIM (creep.py), never above mu N, relaxed
+   towards their steady value when the caller keeps a creep state (see :func:`_relaxed_creep`);
 5. the patch force N e3 + Fx e1 + Fy e2 in the track frame, and its moment about the wheelset
    centre (plus the spin moment about e3) summed into the wheel's load on the wheelset.
 
@@ -89,6 +90,8 @@ def wheel_contact(
     patch,
     load,
     scan_work=None,
+    creep_state=None,
+    relax=None,
 ):
     """Contact of one wheel (``side`` +1 left, -1 right) at forward speed ``speed`` (m/s).
 
@@ -99,7 +102,9 @@ def wheel_contact(
     ``load`` (LOAD_SIZE: force and moment on the wheelset about its centre, track frame).
     ``scan_work``, optional: a float array of at least
     ``vtenv.physics.contact.geometry.SCAN_WORK_SIZE`` for the trace-line scan (omitted: one is
-    allocated per call). Returns the number of patches in contact (0, 1 or 2).
+    allocated per call). ``creep_state`` (MAX_PATCHES, CREEP_STATE_SIZE) and ``relax``
+    (RELAX_SIZE), optional: the creep relaxation of :func:`_relaxed_creep` (omitted: steady
+    creep). Returns the number of patches in contact (0, 1 or 2).
     """
     roll = wheelset_state[L.WS_ROLL]
     yaw = wheelset_state[L.WS_YAW]
@@ -108,11 +113,68 @@ def wheel_contact(
     cos_yaw = math.cos(yaw)
     sin_yaw = math.sin(yaw)
     work = scan_work if scan_work is not None else np.empty(SCAN_WORK_SIZE)
+    state = (
+        creep_state if creep_state is not None else np.zeros((L.MAX_PATCHES, L.CREEP_STATE_SIZE))
+    )
+    steps = relax if relax is not None else np.zeros(L.RELAX_SIZE)
     return wheel_contact_trig(
         side, speed, wheelset_state, rail_state, cos_roll, sin_roll, cos_yaw, sin_yaw, wheel,
         wheel_meta, rail, rail_meta, contact_params, kalker_log_ratio, kalker_nu, kalker_values,
-        kalker_slopes, patch, load, work,
+        kalker_slopes, patch, load, work, state, steps,
     )  # fmt: skip
+
+
+#: Safety factor of the numerical floor of the relaxation time (see :func:`_relaxed_creep`):
+#: the creep force's lag spring then has omega dt <= 1 / sqrt(2) on the lightest mass it acts on.
+RELAXATION_STABILITY = 2.0
+
+
+@njit(inline="always")
+def _relaxed_creep(fx, fy, mz, previous, a, b, normal_force, e2y, e2z, arm_y, arm_z, speed,
+                   contact_params, relax, kalker_log_ratio, kalker_nu, kalker_values,
+                   kalker_slopes):  # fmt: skip
+    """The creep forces relaxed towards their steady value (fx, fy, mz) over one step.
+
+    Kalker's steady creep forces hold once the contact has rolled over a relaxation length of
+    the order of the semi-axis a (Knothe & Gross-Thebing, Vehicle Syst. Dyn. 15, 1986); at a
+    change of creepage the forces follow with the lag tau dF/dt + F = F_steady, tau = l a / V
+    (l = CP_RELAXATION_LENGTH). Integrated exactly over the step for a constant F_steady:
+    F_n = F_steady + (F_{n-1} - F_steady) exp(-dt / tau).
+
+    Why it matters here: the lateral creep force is a damper f22 / V between the wheel and the
+    rail head, and on the flexible and lumped tracks the head is light (a few kg of modal
+    mass): an explicit step with the steady force is unstable once f22 dt / (V m) > 2, as it is
+    at every speed on the modal rail. With the lag, the damper is in series with a spring
+    f22 / (V tau), and the step is stable when that spring's omega dt stays below 1: tau gets a
+    floor sigma dt^2 beta f22 / V (beta the wheel's and the rail head's instantaneous mobility
+    along e2, bounds from the track model; sigma = RELAXATION_STABILITY). On rigid track the
+    floor is nanoseconds; on the modal rail about 1 ms at 300 km/h (documented in the README).
+    The relaxed force never exceeds mu N (a patch unloading fast keeps its friction limit).
+    """
+    dt = relax[L.RELAX_DT]
+    c22 = kalker_coefficients(a, b, contact_params[L.CP_POISSON], kalker_log_ratio, kalker_nu,
+                              kalker_values, kalker_slopes)[1]  # fmt: skip
+    f22 = contact_params[L.CP_SHEAR_MODULUS] * a * b * c22
+    # instantaneous mobility along e2: rail head translation, its roll about the torsion axis
+    # (the head moves by -roll * arm_z laterally and roll * arm_y vertically), the wheelset
+    lever = e2y * arm_z - e2z * arm_y
+    mobility = (relax[L.RELAX_RAIL_LATERAL] * e2y * e2y
+                + relax[L.RELAX_RAIL_VERTICAL] * e2z * e2z
+                + relax[L.RELAX_RAIL_ROLL] * lever * lever + relax[L.RELAX_WHEEL])  # fmt: skip
+    tau = (contact_params[L.CP_RELAXATION_LENGTH] * a
+           + RELAXATION_STABILITY * dt * dt * mobility * f22) / speed  # fmt: skip
+    decay = math.exp(-dt / tau)
+    fx = fx + (previous[L.CREEP_STATE_FX] - fx) * decay
+    fy = fy + (previous[L.CREEP_STATE_FY] - fy) * decay
+    mz = mz + (previous[L.CREEP_STATE_MZ] - mz) * decay
+    limit = contact_params[L.CP_FRICTION] * normal_force
+    magnitude = math.sqrt(fx * fx + fy * fy)
+    if magnitude > limit:
+        scale = limit / magnitude
+        fx *= scale
+        fy *= scale
+        mz *= scale
+    return fx, fy, mz
 
 
 @njit(_nrt=False)
@@ -137,9 +199,14 @@ def wheel_contact_trig(
     patch,
     load,
     scan_work,
+    creep_state,
+    relax,
 ):
     """:func:`wheel_contact` given cos and sin of the wheelset's roll and yaw (track frame), so
-    that both wheels of a wheelset share them; ``scan_work`` as there, required.
+    that both wheels of a wheelset share them; ``scan_work``, ``creep_state`` and ``relax`` as
+    there, required. ``creep_state[k]`` holds zone k's creep forces of the last call: relaxed
+    from them when ``relax[RELAX_DT] > 0`` and CP_RELAXATION is on, else set to the steady ones;
+    zero for a zone out of contact.
 
     Compiled without NRT (``_nrt=False``; FASTSIM, which allocates, goes through
     :func:`_fastsim`): numba then emits no reference counting on the nine arrays, their views
@@ -158,11 +225,15 @@ def wheel_contact_trig(
     axis_z = rail_state[L.RS_VERTICAL] - rail_meta[L.RAIL_TORSION_DEPTH]
     centre_y = wheelset_state[L.WS_LATERAL]
     centre_z = r0 + wheelset_state[L.WS_VERTICAL]
+    relaxing = contact_params[L.CP_RELAXATION] > 0.5 and relax[L.RELAX_DT] > 0.0
     in_contact = 0
     for k in range(L.MAX_PATCHES):
         for f in range(L.GEOMETRY_SIZE, L.PATCH_SIZE):
             patch[k, f] = 0.0
+        previous = creep_state[k]
         if patch[k, L.IN_SEARCH] < 0.5 or patch[k, L.GAP] >= 0.0:
+            for f in range(L.CREEP_STATE_SIZE):
+                previous[f] = 0.0
             continue
         angle = patch[k, L.CONTACT_ANGLE]
         cos_angle = math.cos(angle)
@@ -178,6 +249,8 @@ def wheel_contact_trig(
             contact_params[L.CP_PAPER_G],
         )
         if not normal_force > 0.0:
+            for f in range(L.CREEP_STATE_SIZE):
+                previous[f] = 0.0
             continue
         in_contact += 1
         rx = patch[k, L.OFFSET_X]
@@ -234,6 +307,14 @@ def wheel_contact_trig(
             int(contact_params[L.CP_FASTSIM_NX]),
             int(contact_params[L.CP_FASTSIM_NY]),
         )
+        if relaxing:
+            fx, fy, mz = _relaxed_creep(
+                fx, fy, mz, previous, a, b, normal_force, e2y, e2z, arm_y, arm_z, speed,
+                contact_params, relax, kalker_log_ratio, kalker_nu, kalker_values, kalker_slopes,
+            )  # fmt: skip
+        previous[L.CREEP_STATE_FX] = fx
+        previous[L.CREEP_STATE_FY] = fy
+        previous[L.CREEP_STATE_MZ] = mz
         force_x = fx
         force_y = fy * e2y + normal_force * e3y
         force_z = fy * e2z + normal_force * e3z

@@ -631,6 +631,14 @@ class FlexibleTrack:
         self.mass = mass
         self._linear = None
 
+    def head_mobility(self) -> tuple[float, float, float]:
+        """Bounds on the rail's instantaneous mobility under a point load (lateral and vertical
+        1/kg, roll 1/(kg m^2)): the acceleration per newton (newton metre) at the load point is
+        sum_k phi_k(x)^2 over the unit-mass modes, at most the number of modes times
+        2 / (mu L). The creep relaxation's stability floor uses it (contact/wheel.py)."""
+        modes = self.layout.modes
+        return tuple(float(modes[b] * self.scale[b] ** 2) for b in range(N_BEAMS))
+
     def new_work(self):
         """Scratch arrays for the kernels (one set per concurrently used track)."""
         s, n = self.layout.n_sleepers, self.layout.max_modes

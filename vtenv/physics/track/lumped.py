@@ -175,6 +175,12 @@ class LumpedTrack:
         )
         self.n_dof = N_LUMPED_DOF
 
+    def head_mobility(self) -> tuple[float, float, float]:
+        """The rail masses' instantaneous mobility (lateral, vertical 1/kg; roll
+        1/(kg m^2)): the diagonal of M^-1, the larger of the two sides (contact/wheel.py)."""
+        diagonal = np.diagonal(self.model[0], axis1=1, axis2=2).max(axis=0)
+        return tuple(float(v) for v in diagonal)
+
     def new_state(self):
         """Zeroed (q, qd, acc, acc_prev)."""
         z = np.zeros(N_LUMPED_DOF)

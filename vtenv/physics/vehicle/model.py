@@ -263,6 +263,8 @@ def vehicle_forces_core(
     damper_force,
     wheel_out,
     rail_loads,
+    creep_state,
+    relax,
     work_track,
     work_ws,
     work_rail,
@@ -286,6 +288,9 @@ def vehicle_forces_core(
     wheel (flexible or lumped track; zeros on rigid track), added to the irregularity;
     ``rail_loads`` (8, 3) receives the force on each rail (lateral, vertical, N) and the moment
     about its torsion axis (N m), track frame: action and reaction of the contact forces.
+    ``creep_state`` (8, MAX_PATCHES, CREEP_STATE_SIZE) carries each wheel's creep forces from
+    step to step and ``relax`` (RELAX_SIZE) the step and mobilities of their relaxation
+    (contact layout; ``relax[RELAX_DT] = 0`` gives steady creep and sets the state to it).
     ``work_*`` are scratch arrays (no allocation here); ``work_scan`` is the trace-line scan's
     (``vtenv.physics.contact.geometry.SCAN_WORK_SIZE`` floats).
 
@@ -434,7 +439,7 @@ def vehicle_forces_core(
             n_contact = wheel_contact_trig(
                 side, speed, ws, rs, cos_roll, sin_roll, cos_yaw, sin_yaw, wheel, wheel_meta,
                 rail, rail_meta, contact_params, kalker_log_ratio, kalker_nu, kalker_values,
-                kalker_slopes, work_patch, work_load, scan,
+                kalker_slopes, work_patch, work_load, scan, creep_state[wheel_index], relax,
             )  # fmt: skip
             load = work_load
             force[i + V.LATERAL] += load[CL.LOAD_FY]
@@ -518,6 +523,8 @@ def vehicle_forces(
     damper_force,
     wheel_out,
     rail_loads,
+    creep_state,
+    relax,
     work_track,
     work_ws,
     work_rail,
@@ -562,6 +569,8 @@ def vehicle_forces(
         damper_force,
         wheel_out,
         rail_loads,
+        creep_state,
+        relax,
         work_track,
         work_ws,
         work_rail,
