@@ -40,16 +40,14 @@ class TrackConfig:
 
     | key | unit | default | meaning |
     |---|---|---|---|
-    | model | - | "rigid" | "rigid", "lumped" or "flexible" (modal rails, sleepers, ballast) |
+    | model | - | "flexible" | "rigid", "lumped" or "flexible" (modal rails, sleepers, ballast) |
     | spec | - | "chn60_ballasted" | flexible/lumped track parameters (configs/tracks/SPEC.yaml) |
     | design | - | "tangent" | "tangent", "paper_curve_R1000" or "sections" |
     | sections | - | none | with design "sections": list of {kind, length_m, radius_m, cant_m} |
     | start_m | m | 0.0 | position of the car centre along the design at t = 0 |
     """
 
-    # The issue's default is "flexible"; it stays "rigid" until the coupled flexible track is
-    # stable with steady creep (README, "Track coupling": creep relaxation is the next change).
-    model: str = "rigid"
+    model: str = "flexible"
     spec: str = "chn60_ballasted"
     design: str = "tangent"
     sections: tuple[Any, ...] | None = None

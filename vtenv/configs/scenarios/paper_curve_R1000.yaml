@@ -10,7 +10,7 @@ speed_kmh: 90
 duration_s: 14.0
 record_rate_hz: 500
 track:
-  model: rigid
+  model: flexible               # the paper's coupled model (rigid / lumped for comparison)
   design: paper_curve_R1000     # tangent 100 m, transition 50 m, curve 100 m, transition 50 m, tangent 100 m
   start_m: 20.0
 irregularity:

@@ -10,7 +10,7 @@ speed_kmh: 90
 duration_s: 14.0
 record_rate_hz: 500
 track:
-  model: rigid
+  model: flexible               # the paper's coupled model (rigid / lumped for comparison)
   design: paper_curve_R1000
   start_m: 20.0
 contact:

@@ -7,7 +7,7 @@ speed_kmh: 160
 duration_s: 10.0
 record_rate_hz: 500
 track:
-  model: rigid
+  model: flexible               # the paper's coupled model (rigid / lumped for comparison)
   design: tangent
 irregularity:
   spectrum: chinese_trunk_line
