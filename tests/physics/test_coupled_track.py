@@ -109,3 +109,29 @@ def test_a_long_run_costs_the_same_and_stays_in_equilibrium(car):
     assert sim.segment[FT.SEG_SHIFTS] > 350
     q = res.wheel[:, :, M.WO_VERTICAL_FORCE]
     np.testing.assert_allclose(q[-50:], sim.tables.static_wheel_load, rtol=0.02)
+
+
+@pytest.mark.parametrize("track", ["flexible", "lumped"])
+def test_disturbance_energy_decays_on_the_coupled_track(car, track):
+    """A passive run on perfect track after a disturbance (car body 5 mm up and sideways,
+    every wheelset 2 mm sideways), below the critical speed: the kinetic energy of the
+    vehicle and the track, taken as its peak over 0.5 s windows (longer than the car body's
+    ~1 Hz modes, so that each window holds a full exchange with the potential energy), falls
+    window after window to < 2 % of the first. The floor left is the sleeper-passing
+    excitation (flexible) and the ride on perfect track, a few tenths of a joule."""
+    sim = Simulation(car, speed=30.0, track=track)
+    sim.perturb(V.CARBODY, V.VERTICAL, 0.005)
+    sim.perturb(V.CARBODY, V.LATERAL, 0.005)
+    for w in V.WHEELSETS:
+        sim.perturb(w, V.LATERAL, 0.002)
+    sim.evaluate()
+    track_mass = sim._flexible.mass if track == "flexible" else None
+    kinetic = np.empty(4000)
+    for i in range(kinetic.size):
+        sim.advance(10)
+        kinetic[i] = 0.5 * np.sum(sim.tables.mass * sim.qd**2)
+        if track_mass is not None:
+            kinetic[i] += 0.5 * np.sum(track_mass * sim.track_qd**2)
+    windows = kinetic.reshape(-1, 500).max(axis=1)
+    assert np.all(np.diff(windows) < 0.0)
+    assert windows[-1] < 0.02 * windows[0]
