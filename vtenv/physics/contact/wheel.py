@@ -53,22 +53,27 @@ def _fastsim(xi_x, xi_y, xi_sp, a, b, normal_force, mu, shear_modulus, c11, c22,
 def _creep_forces(model_code, xi_x, xi_y, xi_sp, a, b, normal_force, mu, shear_modulus, poisson,
                   kalker_log_ratio, kalker_nu, kalker_values, kalker_slopes, nx, ny):  # fmt: skip
     """:func:`~vtenv.physics.contact.creep.creep_force_kernel` (the same calls, so the same
-    values) for callers compiled without NRT: FASTSIM through :func:`_fastsim`. Keep in step."""
+    values) for callers compiled without NRT: FASTSIM through :func:`_fastsim`. Keep in step.
+    Returns (fx, fy, mz, f22), f22 = G a b c22 the lateral creep stiffness (N) for the
+    relaxation (0 when there is no creep force)."""
     if not (normal_force > 0.0 and a * b > 0.0 and mu > 0.0):
-        return 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0
     c11, c22, c23, c33 = kalker_coefficients(
         a, b, poisson, kalker_log_ratio, kalker_nu, kalker_values, kalker_slopes
     )
+    f22 = shear_modulus * a * b * c22
     if model_code == CREEP_FASTSIM:
-        return _fastsim(
+        fx, fy, mz = _fastsim(
             xi_x, xi_y, xi_sp, a, b, normal_force, mu, shear_modulus, c11, c22, c23, nx, ny
         )
+        return fx, fy, mz, f22
     f11, f22, f23, f33 = kalker_stiffnesses(a, b, shear_modulus, c11, c22, c23, c33)
     fx, fy, mz = kalker_linear_forces(xi_x, xi_y, xi_sp, f11, f22, f23, f33)
     if model_code == CREEP_KALKER_SHE:
-        return she_saturation(fx, fy, mz, mu * normal_force)
+        fx, fy, mz = she_saturation(fx, fy, mz, mu * normal_force)
+        return fx, fy, mz, f22
     if model_code == CREEP_KALKER_LINEAR:
-        return fx, fy, mz
+        return fx, fy, mz, f22
     raise ValueError("creep_force_kernel: unknown model_code")
 
 
@@ -130,9 +135,8 @@ RELAXATION_STABILITY = 2.0
 
 
 @njit(inline="always")
-def _relaxed_creep(fx, fy, mz, previous, a, b, normal_force, e2y, e2z, arm_y, arm_z, speed,
-                   contact_params, relax, kalker_log_ratio, kalker_nu, kalker_values,
-                   kalker_slopes):  # fmt: skip
+def _relaxed_creep(fx, fy, mz, f22, previous, a, normal_force, e2y, e2z, arm_y, arm_z, speed,
+                   contact_params, relax):  # fmt: skip
     """The creep forces relaxed towards their steady value (fx, fy, mz) over one step.
 
     Kalker's steady creep forces hold once the contact has rolled over a relaxation length of
@@ -152,9 +156,6 @@ def _relaxed_creep(fx, fy, mz, previous, a, b, normal_force, e2y, e2z, arm_y, ar
     The relaxed force never exceeds mu N (a patch unloading fast keeps its friction limit).
     """
     dt = relax[L.RELAX_DT]
-    c22 = kalker_coefficients(a, b, contact_params[L.CP_POISSON], kalker_log_ratio, kalker_nu,
-                              kalker_values, kalker_slopes)[1]  # fmt: skip
-    f22 = contact_params[L.CP_SHEAR_MODULUS] * a * b * c22
     # instantaneous mobility along e2: rail head translation, its roll about the torsion axis
     # (the head moves by -roll * arm_z laterally and roll * arm_y vertically), the wheelset
     lever = e2y * arm_z - e2z * arm_y
@@ -289,7 +290,7 @@ def wheel_contact_trig(
             e3y,
             e3z,
         )
-        fx, fy, mz = _creep_forces(
+        fx, fy, mz, f22 = _creep_forces(
             int(contact_params[L.CP_CREEP_MODEL]),
             xi_x,
             xi_y,
@@ -309,8 +310,8 @@ def wheel_contact_trig(
         )
         if relaxing:
             fx, fy, mz = _relaxed_creep(
-                fx, fy, mz, previous, a, b, normal_force, e2y, e2z, arm_y, arm_z, speed,
-                contact_params, relax, kalker_log_ratio, kalker_nu, kalker_values, kalker_slopes,
+                fx, fy, mz, f22, previous, a, normal_force, e2y, e2z, arm_y, arm_z, speed,
+                contact_params, relax,
             )  # fmt: skip
         previous[L.CREEP_STATE_FX] = fx
         previous[L.CREEP_STATE_FY] = fy
