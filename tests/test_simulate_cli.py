@@ -205,3 +205,20 @@ def test_progress_bar_only_on_a_terminal_and_after_the_delay():
     bar = ProgressBar("run", stream=late, delay=60.0)  # short runs stay silent
     bar(10.0, 10.0)
     assert late.getvalue() == ""
+
+
+@pytest.mark.parametrize("model", ["rigid", "lumped", "flexible"])
+def test_the_scenario_track_model_reaches_the_simulation(model):
+    """``track.model`` selects the coupled track (flexible by default) and its spec; the start
+    state is evaluated after the scenario's initial shifts (the creep state included)."""
+    import dataclasses
+
+    from vtenv.config.scenario import TrackConfig, build
+
+    scenario = load_scenario(SCENARIO_DIR / "paper_curve_R1000.yaml")
+    assert TrackConfig().model == "flexible"
+    sim = build(dataclasses.replace(scenario, track=dataclasses.replace(scenario.track,
+                                                                         model=model)))  # fmt: skip
+    assert sim.track == model and sim.track_spec == scenario.track.spec
+    if model != "rigid":
+        assert np.max(np.abs(sim.rail_motion[:, 1])) > 1e-4  # the rails sag under the wheels

@@ -303,9 +303,12 @@ def build(scenario: Scenario):
         contact=scenario.contact,
         dt=scenario.dt_s,
         start=scenario.track.start_m,
+        track=scenario.track.model,
+        track_spec=scenario.track.spec,
     )
     for w in V.WHEELSETS:
         sim.perturb(w, V.LATERAL, scenario.initial.wheelset_lateral_mm * 1e-3)
     sim.perturb(V.CARBODY, V.LATERAL, scenario.initial.carbody_lateral_mm * 1e-3)
+    sim.evaluate()  # forces and the creep relaxation's state at the perturbed start
     sim.irregularity_lead_in = lead_in  # (from_m, to_m) of the cos^2 fade-in, or None
     return sim
