@@ -115,9 +115,9 @@ def _replay_contacts(n, rec_q, rec_qd, rec_s, per_record, dt, speed, bodies, mod
 
 @njit(_nrt=False)
 def _replay_contacts_core(n, rec_q, rec_qd, rec_s, per_record, dt, speed, bodies, model, work,
-                          scan, geometry_only):  # fmt: skip
+                          scan, geometry_only, creep_state, relax):  # fmt: skip
     """The same through the kernels vehicle_forces_core uses (compiled without NRT like it,
-    roll and yaw trigonometry once per wheelset, a scan work array)."""
+    roll and yaw trigonometry once per wheelset, a scan work array, the creep relaxation)."""
     i_s0, i_ds, irr_table = model[7], model[8], model[9]
     wheel, wheel_meta, rail, rail_meta, cp = model[10], model[11], model[12], model[13], model[14]
     klr, knu, kval, ksl = model[15], model[16], model[17], model[18]
@@ -147,6 +147,7 @@ def _replay_contacts_core(n, rec_q, rec_qd, rec_s, per_record, dt, speed, bodies
                     W.wheel_contact_trig(
                         side, speed, ws, rs, cos_roll, sin_roll, cos_yaw, sin_yaw, wheel,
                         wheel_meta, rail, rail_meta, cp, klr, knu, kval, ksl, patch, load, scan,
+                        creep_state[2 * w + side_index], relax,
                     )  # fmt: skip
                     checksum += load[CL.LOAD_FY]
     return checksum
@@ -272,6 +273,7 @@ def measure(name, speed_kmh, spectrum, seconds, repeats):
     bodies = sim.tables.bodies
     model, work = sim._model, sim._work
     scan = np.empty(getattr(G, "SCAN_WORK_SIZE", 1))
+    creep = sim.creep_state.copy()
     parts = {}
     replay_compile = 0.0
     for key, geometry_only in (("contacts", False), ("geometry", True)):
@@ -279,7 +281,8 @@ def measure(name, speed_kmh, spectrum, seconds, repeats):
         def kernel(n, g=geometry_only):
             if WITH_SCAN:
                 return _replay_contacts_core(n, rec_q, rec_qd, rec_s, per_record, DT, sim.speed,
-                                             bodies, model, work, scan, g)  # fmt: skip
+                                             bodies, model, work, scan, g, creep,
+                                             sim._relax)  # fmt: skip
             return _replay_contacts(n, rec_q, rec_qd, rec_s, per_record, DT, sim.speed, bodies,
                                     model, work, g)  # fmt: skip
 
