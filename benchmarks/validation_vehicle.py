@@ -1,12 +1,12 @@
-"""Validation report of the passenger car on rigid track (issue 3): writes benchmarks/VALIDATION.md.
+"""Validation report of the passenger car (issues 3 and 4): writes benchmarks/VALIDATION.md.
 
     python benchmarks/validation_vehicle.py [--quick]
 
 Sections: static equilibrium of the three configs; Klingel's kinematic wavelength; the paper's
 curve case (R = 1000 m, 80 mm cant, 90 km/h) with LMA/UIC60 1:40 and S1002/UIC60 1:40 beside
-the paper's NUCARS and coupled-model numbers; the tangent run with Chinese trunk-line
-irregularity; critical speeds. Figures go to benchmarks/results/validation_vehicle.json and
-PNGs beside the report.
+the paper's NUCARS and coupled-model numbers; the curve case and the tangent run with Chinese
+trunk-line irregularity on rigid, lumped and flexible track (table and plots); critical speeds.
+Figures go to benchmarks/results/validation_vehicle.json and PNGs beside the report.
 """
 
 from __future__ import annotations
@@ -96,10 +96,68 @@ def klingel():
     }
 
 
-def curve_case(name):
+TRACKS = ("rigid", "lumped", "flexible")
+COMPARED = (  # summary keys in the track comparison: (key, label, reduction over wheels)
+    ("wheelset_lateral_displacement_max_mm", "ws1 lateral max [mm]", "first"),
+    ("wheel_lateral_force_max_kN", "wheel lateral force max [kN]", "max"),
+    ("wheel_vertical_force_max_kN", "wheel vertical force max [kN]", "max"),
+    ("derailment_quotient_max", "Y/Q max", None),
+    ("unloading_ratio_max", "dQ/Q max", None),
+    ("axle_lateral_force_sum_max_kN", "Sum Y (2 m) max [kN]", None),
+    ("frame_lateral_accel_peak_ms2", "frame lateral accel peak [m/s^2]", None),
+    ("sperling_lateral", "Sperling lateral", None),
+    ("sperling_vertical", "Sperling vertical", None),
+    ("wall_s", "wall time [s]", None),
+)
+
+
+def on_track(scenario, track):
+    """The scenario with another track model (the rest unchanged)."""
+    return dataclasses.replace(scenario, track=dataclasses.replace(scenario.track, model=track))
+
+
+def run_scenario(name, track=None):
+    from vtenv.analysis.summary import summarize
+
     scenario = load_scenario(SCENARIO_DIR / f"{name}.yaml")
+    if track is not None:
+        scenario = on_track(scenario, track)
     sim = build(scenario)
     res = sim.run(scenario.duration_s, record_rate=scenario.record_rate_hz)
+    return scenario, sim, res, summarize(res, scenario, sim.vehicle, sim)
+
+
+def track_comparison():
+    """The curve case (LMA) and the tangent irregularity run on the three track models."""
+    out = {}
+    for name in ("paper_curve_R1000", "tangent_irregularity"):
+        runs = {track: run_scenario(name, track) for track in TRACKS}
+        out[name] = {track: run[3] for track, run in runs.items()}
+        window = CIRCLE if name == "paper_curve_R1000" else (150.0, 175.0)
+        with figure(3, 1, width=9.0, height=8.5, title=f"{name}: rigid, lumped, flexible track") \
+                as (fig, ax):  # fmt: skip
+            for track, (_, sim, res, _) in runs.items():
+                s_w = res.s + sim.tables.bodies[V.WHEELSET_1, M.BODY_X]
+                keep = (
+                    (s_w > window[0] - 40) & (s_w < window[1] + 40)
+                    if name == "paper_curve_R1000"
+                    else (s_w > window[0]) & (s_w < window[1])
+                )
+                ax[0].plot(s_w[keep], res.dof(V.WHEELSET_1, V.LATERAL)[keep] * 1e3, label=track)
+                ax[1].plot(s_w[keep], res.wheel[keep, 1, M.WO_LATERAL_FORCE] / 1e3, label=track)
+                ax[2].plot(s_w[keep], res.wheel[keep, 1, M.WO_VERTICAL_FORCE] / 1e3, label=track)
+            ax[0].set_ylabel("wheelset 1 lateral [mm]")
+            ax[1].set_ylabel("wheel 1R lateral force [kN]")
+            ax[2].set_ylabel("wheel 1R vertical force [kN]")
+            ax[2].set_xlabel("wheelset 1 position along the track [m]")
+            for a in ax:
+                a.legend(loc="best")
+            save_png(fig, HERE / f"validation_tracks_{name}.png")
+    return out
+
+
+def curve_case(name, track=None):
+    scenario, sim, res, _ = run_scenario(name, track)
     lateral, inner, outer = [], None, None
     for k, w in enumerate(V.WHEELSETS):
         s_w = res.s + sim.tables.bodies[w, M.BODY_X]
@@ -129,9 +187,10 @@ def curve_case(name):
         for a in ax:
             a.axvspan(*CIRCLE, color="0.9", zorder=0)
             a.legend(loc="best")
-        save_png(fig, HERE / f"validation_{name}.png")
+        save_png(fig, HERE / f"validation_{name}_{scenario.track.model}.png")
     return {
         "scenario": name,
+        "track": scenario.track.model,
         "wheel_profile": sim.vehicle.wheel_profile,
         "rail": f"{sim.vehicle.rail_profile} {sim.vehicle.rail_inclination}",
         "normal_model": scenario.contact.normal,
@@ -144,12 +203,7 @@ def curve_case(name):
 
 
 def tangent_case():
-    from vtenv.analysis.summary import summarize
-
-    scenario = load_scenario(SCENARIO_DIR / "tangent_irregularity.yaml")
-    sim = build(scenario)
-    res = sim.run(scenario.duration_s, record_rate=scenario.record_rate_hz)
-    return summarize(res, scenario, sim.vehicle, sim)
+    return run_scenario("tangent_irregularity")[3]
 
 
 def critical_speeds(quick: bool):
@@ -164,7 +218,7 @@ def critical_speeds(quick: bool):
 
 def report(data) -> str:
     lines = [
-        "# Validation: passenger car on rigid track (issue 3)",
+        "# Validation: passenger car on rigid and coupled track (issues 3 and 4)",
         "",
         f"Generated by `python benchmarks/validation_vehicle.py` on {data['machine']['date']}"
         f" ({data['machine']['cpu']}, vtenv {data['machine']['vtenv']}).",
@@ -200,18 +254,22 @@ def report(data) -> str:
         "(the nearest Chinese pair available) and S1002 on UIC60 1:40. Lateral forces are "
         "magnitudes on the leading wheelset's wheels.",
         "",
-        "| model | wheel/rail | ws1 [mm] | ws2 [mm] | ws3 [mm] | ws4 [mm] | outer [kN] |"
+        "| model | track | wheel/rail | ws1 [mm] | ws2 [mm] | ws3 [mm] | ws4 [mm] | outer [kN] |"
         " inner [kN] |",
-        "|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for key, label in (("nucars", "NUCARS (paper)"), ("paper", "Chen-Zhai-Zuo (paper)")):
         p = PAPER[key]
         y = " | ".join(f"{v:.1f}" for v in p["lateral_mm"])
-        lines.append(f"| {label} | LM / CHN60 | {y} | {p['outer_kN']:.0f} | {p['inner_kN']:.0f} |")
+        track = "flexible" if key == "paper" else "rigid"
+        lines.append(
+            f"| {label} | {track} | LM / CHN60 | {y} | {p['outer_kN']:.0f} | {p['inner_kN']:.0f} |"
+        )
     for c in data["curve"]:
         y = " | ".join(f"{abs(v):.1f}" for v in c["lateral_mm"])
         lines.append(
-            f"| vtenv ({c['normal_model']}) | {c['wheel_profile']} / {c['rail']} | {y} | "
+            f"| vtenv ({c['normal_model']}) | {c['track']} | {c['wheel_profile']} / {c['rail']} |"
+            f" {y} | "
             f"{c['leading_outer_kN']:.1f} | {c['leading_inner_kN']:.1f} |"
         )
     lines += [
@@ -223,12 +281,38 @@ def report(data) -> str:
         "",
     ]
     for c in data["curve"]:
-        lines.append(f"![{c['scenario']}](validation_{c['scenario']}.png)")
+        tag = f"{c['scenario']}_{c['track']}"
+        lines.append(f"![{tag}](validation_{tag}.png)")
+    if "tracks" in data:
+        lines += [
+            "",
+            "## Rigid, lumped and flexible track (issue 4)",
+            "",
+            "The same scenario on the three track models: `rigid` (rails fixed, irregularity "
+            "only), `lumped` (rail masses under each wheel on the flexible track's quasi-static "
+            "point stiffness), `flexible` (modal rails on discrete pads, sleepers, ballast; the "
+            "default). Wheel maxima are over all eight wheels; ws1 is the leading wheelset.",
+            "",
+        ]
+        for name, runs in data["tracks"].items():
+            lines += [f"### {name}", "", "| quantity | " + " | ".join(runs) + " |",
+                      "|---|" + "---|" * len(runs)]  # fmt: skip
+            for key, label, reduce in COMPARED:
+                cells = []
+                for summary in runs.values():
+                    value = summary.get(key)
+                    if reduce == "first" and value is not None:
+                        value = value[0]
+                    elif reduce == "max" and value is not None:
+                        value = max(value.values())
+                    cells.append("-" if value is None else f"{value:.3g}")
+                lines.append(f"| {label} | " + " | ".join(cells) + " |")
+            lines += ["", f"![{name} on three tracks](validation_tracks_{name}.png)", ""]
     if "tangent" in data:
         t = data["tangent"]
         lines += [
             "",
-            "## Tangent track, Chinese trunk-line irregularity (160 km/h)",
+            "## Tangent track, Chinese trunk-line irregularity (160 km/h, flexible track)",
             "",
             "| quantity | value |",
             "|---|---|",
@@ -240,7 +324,7 @@ def report(data) -> str:
     if "critical" in data:
         lines += [
             "",
-            "## Nonlinear critical speed (tangent, perfect track)",
+            "## Nonlinear critical speed (tangent, perfect, rigid track)",
             "",
             "Bisection on the decay of a 5 mm lateral shift of every wheelset (5 s runs; hunting"
             " = wheelset 1 amplitude over the last second >= 0.2 mm and not decaying).",
@@ -270,7 +354,13 @@ def main() -> int:
         "machine": machine(),
         "static": static_equilibrium(),
         "klingel": klingel(),
-        "curve": [curve_case("paper_curve_R1000"), curve_case("paper_curve_R1000_s1002")],
+        "curve": [
+            curve_case("paper_curve_R1000", "rigid"),
+            curve_case("paper_curve_R1000"),
+            curve_case("paper_curve_R1000_s1002", "rigid"),
+            curve_case("paper_curve_R1000_s1002"),
+        ],
+        "tracks": track_comparison(),
     }
     try:
         data["tangent"] = tangent_case()
