@@ -33,6 +33,7 @@ import numpy as np
 from vtenv._jit import njit
 from vtenv.physics.contact import layout as CL
 from vtenv.physics.contact.geometry import SCAN_WORK_SIZE
+from vtenv.physics.grid import grid_interval
 from vtenv.physics.vehicle import layout as V
 from vtenv.physics.vehicle.wheelsets import (  # noqa: F401  (WO_* re-exported: M.WO_*)
     WO_COLUMNS,
@@ -95,15 +96,7 @@ TRACK_COLUMNS = 6
 @njit(inline="always")
 def track_at(s, design_s0, design_ds, design, out):
     """Every TRACK_* row of the design table at distance s into ``out`` (linear, clamped)."""
-    n = design.shape[1]
-    x = (s - design_s0) / design_ds
-    if x <= 0.0:
-        i, t = 0, 0.0
-    elif x >= n - 1:
-        i, t = n - 2, 1.0
-    else:
-        i = int(x)
-        t = x - i
+    i, t = grid_interval(s, design_s0, design_ds, design.shape[1])
     for k in range(TRACK_COLUMNS):
         out[k] = design[k, i] + t * (design[k, i + 1] - design[k, i])
 
