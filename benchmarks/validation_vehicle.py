@@ -107,7 +107,7 @@ COMPARED = (  # summary keys in the track comparison: (key, label, reduction ove
     ("frame_lateral_accel_peak_ms2", "frame lateral accel peak [m/s^2]", None),
     ("sperling_lateral", "Sperling lateral", None),
     ("sperling_vertical", "Sperling vertical", None),
-    ("wall_s", "wall time [s]", None),
+    ("wheel_lift_off_ms", "wheel lift-off, summed over wheels [ms]", None),
 )
 
 
@@ -132,7 +132,10 @@ def track_comparison():
     out = {}
     for name in ("paper_curve_R1000", "tangent_irregularity"):
         runs = {track: run_scenario(name, track) for track in TRACKS}
-        out[name] = {track: run[3] for track, run in runs.items()}
+        out[name] = {}
+        for track, (_, _, res, summary) in runs.items():
+            lifted = np.sum(res.wheel[:, :, M.WO_NORMAL_FORCE] == 0.0)
+            out[name][track] = dict(summary, wheel_lift_off_ms=1e3 * lifted / res.sample_rate)
         window = CIRCLE if name == "paper_curve_R1000" else (150.0, 175.0)
         with figure(3, 1, width=9.0, height=8.5, title=f"{name}: rigid, lumped, flexible track") \
                 as (fig, ax):  # fmt: skip
@@ -308,6 +311,20 @@ def report(data) -> str:
                     cells.append("-" if value is None else f"{value:.3g}")
                 lines.append(f"| {label} | " + " | ".join(cells) + " |")
             lines += ["", f"![{name} on three tracks](validation_tracks_{name}.png)", ""]
+        lines += [
+            "On the curve (quasi-static curving) the three tracks agree closely; the compliant "
+            "rails take some of the leading wheel's lateral force (the table's maxima). On "
+            "the tangent irregularity run the coupled tracks add the resonance of the "
+            "unsprung mass on the track's point stiffness (P2 type; estimated sqrt(k_track / "
+            "m) / 2 pi ~ 50 Hz for ~1e8 N/m and ~900 kg per wheel), which the spectrum's "
+            "1-3 m waves excite at 160 km/h (15-44 Hz): higher vertical peaks and short "
+            "unloadings to zero (the lift-off row) that the rigid track, with the wheel on the "
+            "stiffer Hertz spring alone, does not show. The lumped track exaggerates them: "
+            "its damping is the flexible track's at 1 Hz (a quasi-static expansion), so its "
+            "vertical resonance is barely damped; use it for lateral dynamics and speed, not "
+            "for vertical impact loads.",
+            "",
+        ]
     if "tangent" in data:
         t = data["tangent"]
         lines += [
