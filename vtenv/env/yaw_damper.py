@@ -309,27 +309,49 @@ class YawDamperEnv(gym.Env):
         return clipped, bool(np.any(clipped != a))
 
     def step(self, action):
+        self._begin_step(action)
+        for k in range(self.updates_per_step):
+            self._actuate()
+            try:
+                self.sim.advance(self.physics_per_update)
+            except SimulationDiverged as error:
+                self._diverged(error)
+                break
+            self._sample(k)
+        return self._end_step()
+
+    # One control step in phases, so that the batched environment (vtenv/env/vector.py) runs
+    # exactly this code around its one physics call per actuator update for all vehicles.
+    def _begin_step(self, action) -> None:
+        """Check the action and set the step's actuator command."""
         if self._done:
             raise RuntimeError("step() called on a finished episode: call reset() first")
-        a, action_clipped = self._check_action(action)
-        command = self._action_map @ a * self.force_limit
+        a, self._action_clipped = self._check_action(action)
+        self._command = self._action_map @ a * self.force_limit
+        self._cause, self._message, self._samples = None, None, 0
+
+    def _actuate(self) -> None:
+        """One actuator update: the force held over the next physics_per_update steps."""
+        force = self.actuators.update(self._command)
+        self.sim.active_force[:] = force
+
+    def _diverged(self, error: SimulationDiverged) -> None:
+        self._cause, self._message = "diverged", str(error)
+
+    def _sample(self, k: int) -> None:
+        """Record the monitors' inputs after actuator update ``k``."""
         sim = self.sim
-        cause, message = None, None
-        n = 0
-        for k in range(self.updates_per_step):
-            force = self.actuators.update(command)
-            sim.active_force[:] = force
-            try:
-                sim.advance(self.physics_per_update)
-            except SimulationDiverged as error:
-                cause, message = "diverged", str(error)
-                break
-            self._fy[k] = sim.wheel_out[:, M.WO_LATERAL_FORCE]
-            self._fz[k] = sim.wheel_out[:, M.WO_VERTICAL_FORCE]
-            self._facc[k] = sim.acc[_FRAME_LATERAL]
-            self._wsy[k] = sim.q[_WHEELSET_LATERAL]
-            self._force[k] = force
-            n += 1
+        self._fy[k] = sim.wheel_out[:, M.WO_LATERAL_FORCE]
+        self._fz[k] = sim.wheel_out[:, M.WO_VERTICAL_FORCE]
+        self._facc[k] = sim.acc[_FRAME_LATERAL]
+        self._wsy[k] = sim.q[_WHEELSET_LATERAL]
+        self._force[k] = self.actuators.force
+        self._samples = k + 1
+
+    def _end_step(self):
+        """Monitors, observation, reward and info of the step (the return of ``step``)."""
+        sim = self.sim
+        cause, message, n = self._cause, self._message, self._samples
         self._steps += 1
         stats: dict = {}
         hunting, indicator = False, 0.0
@@ -372,7 +394,7 @@ class YawDamperEnv(gym.Env):
             "frame_lateral_acc": self._facc[:n].mean(axis=0) if n else np.zeros(2),
             "frame_acc_peak": float(np.abs(self._facc[:n]).max()) if n else 0.0,
             "actuator_force_n": self.actuators.force.copy(),
-            "action_clipped": action_clipped,
+            "action_clipped": self._action_clipped,
             "obs_clipped": clipped,
         }
         if self.render_mode == "human":

@@ -306,24 +306,35 @@ class Simulation:
         k = int(np.argmax(patch[:, CL.NORMAL_FORCE]))
         return offset, float(patch[k, CL.ROLLING_RADIUS])
 
+    def _store(self, name: str, value: np.ndarray) -> None:
+        """Set a state array, in place once it exists: a SimulationBatch (physics/batch.py)
+        may hold this simulation's state as views into its stacked arrays."""
+        current = getattr(self, name, None)
+        if current is not None and current.shape == value.shape:
+            current[...] = value
+        else:
+            setattr(self, name, np.array(value, dtype=float))
+
     def _set_static(self, track_q, segment, sag) -> None:
-        self.track_q = track_q.copy()
-        self.track_qd = np.zeros_like(track_q)
-        self.track_acc = np.zeros_like(track_q)
-        self.track_acc_prev = np.zeros_like(track_q)
-        self.segment = segment.copy()
-        self.q = np.zeros(V.N_DOF)
+        self._store("track_q", track_q)
+        self._store("track_qd", np.zeros_like(track_q))
+        self._store("track_acc", np.zeros_like(track_q))
+        self._store("track_acc_prev", np.zeros_like(track_q))
+        self._store("segment", segment)
+        q = np.zeros(V.N_DOF)
         for body in range(V.N_BODIES):
-            self.q[V.dof(body, V.VERTICAL)] = self.tables.static_vertical + sag[body]
-        self.qd = np.zeros(V.N_DOF)
+            q[V.dof(body, V.VERTICAL)] = self.tables.static_vertical + sag[body]
+        self._store("q", q)
+        qd = np.zeros(V.N_DOF)
         # rolling without creep: the wheels spin at V / r_c, r_c the static rolling radius
         r0 = self.vehicle.geometry.wheel_radius
         for w, radius in zip(V.WHEELSETS, self._rolling_radius, strict=True):
-            self.qd[V.dof(w, V.PITCH)] = self.speed * (1.0 / radius - 1.0 / r0)
-        self.acc_prev = np.zeros(V.N_DOF)
+            qd[V.dof(w, V.PITCH)] = self.speed * (1.0 / radius - 1.0 / r0)
+        self._store("qd", qd)
+        self._store("acc_prev", np.zeros(V.N_DOF))
         self.creep_state[:] = 0.0
-        self.damper_state = np.zeros(V.N_YAW_DAMPERS)
-        self.damper_rate_prev = np.zeros(V.N_YAW_DAMPERS)
+        self._store("damper_state", np.zeros(V.N_YAW_DAMPERS))
+        self._store("damper_rate_prev", np.zeros(V.N_YAW_DAMPERS))
         self.active_force[:] = 0.0
         self.steps = 0
         self.time = 0.0
@@ -389,34 +400,42 @@ class Simulation:
             *records, rec_start, self._info,
         )  # fmt: skip
         if status == STATUS_DIVERGED:
-            step, index, value = int(self._info[0]), int(self._info[1]), self._info[2]
-            if index >= V.N_DOF:
-                t = step * self.dt
-                name = (
-                    self._flexible.layout.name(index - V.N_DOF)
-                    if self._flexible
-                    else (f"lumped rail state {index - V.N_DOF}")
-                )
-                raise SimulationDiverged(
-                    f"simulation diverged at t = {t:.4f} s: track {name} = {value:.4g}; check "
-                    "the step size and the track parameters"
-                )
-            body, coordinate = divmod(index, V.COORDS_PER_BODY)
-            quantity = (
-                "spin angle"
-                if body >= V.WHEELSET_1 and coordinate == V.PITCH
-                else (_QUANTITY[coordinate])
-            )
-            t = step * self.dt  # integrate() reports the absolute step count
-            raise SimulationDiverged(
-                f"simulation diverged at t = {t:.4f} s (s = {self.start + self.speed * t:.2f} m):"
-                f" {V.BODY_NAMES[body]} {quantity} = {value:.4g} (state index {index}); "
-                "check the step size, the speed and the vehicle parameters"
-            )
+            raise self.divergence(self._info)
+        self.advanced(n_steps)
+        return written
+
+    def advanced(self, n_steps: int) -> None:
+        """Account for ``n_steps`` steps taken by a kernel (step count, time, position)."""
         self.steps += n_steps
         self.time = self.steps * self.dt
         self.position = self.start + self.speed * self.time
-        return written
+
+    def divergence(self, info) -> SimulationDiverged:
+        """The error for a kernel's divergence report ``info`` = (step, state index, value)."""
+        step, index, value = int(info[0]), int(info[1]), info[2]
+        if index >= V.N_DOF:
+            t = step * self.dt
+            name = (
+                self._flexible.layout.name(index - V.N_DOF)
+                if self._flexible
+                else (f"lumped rail state {index - V.N_DOF}")
+            )
+            return SimulationDiverged(
+                f"simulation diverged at t = {t:.4f} s: track {name} = {value:.4g}; check "
+                "the step size and the track parameters"
+            )
+        body, coordinate = divmod(index, V.COORDS_PER_BODY)
+        quantity = (
+            "spin angle"
+            if body >= V.WHEELSET_1 and coordinate == V.PITCH
+            else (_QUANTITY[coordinate])
+        )
+        t = step * self.dt  # integrate() reports the absolute step count
+        return SimulationDiverged(
+            f"simulation diverged at t = {t:.4f} s (s = {self.start + self.speed * t:.2f} m):"
+            f" {V.BODY_NAMES[body]} {quantity} = {value:.4g} (state index {index}); "
+            "check the step size, the speed and the vehicle parameters"
+        )
 
     def evaluate(self) -> None:
         """Forces, accelerations, wheel outputs and rail loads at the current state, no step.

@@ -41,6 +41,98 @@ TRACK_KINDS = {"rigid": TRACK_RIGID, "lumped": TRACK_LUMPED, "flexible": TRACK_F
 
 
 @njit
+def step_derivatives(s, speed, q, qd, damper_state, active_force, passive_dampers, model, force,
+                     acc, damper_rate, damper_force, wheel_out, creep_state, relax, work, track,
+                     scan):  # fmt: skip
+    """Forces and accelerations of vehicle and track at track position ``s`` (the first half
+    of one Zhai step, shared by :func:`integrate` and :func:`integrate_batch`).
+
+    The rails' motion under each wheel (from the track's state) goes into the contact, the
+    contact forces onto the rails as loads; fills ``force``, ``acc``, ``damper_rate``,
+    ``damper_force``, ``wheel_out`` and the track's ``acc`` (inside ``track``).
+    """
+    (bodies, elements, damper_velocities, damper_forces, design_s0, design_ds, design,
+     irr_s0, irr_ds, irregularity, wheel, wheel_meta, rail, rail_meta, contact_params,
+     k_log_ratio, k_nu, k_values, k_slopes, mass) = model  # fmt: skip
+    work_track, work_ws, work_rail, work_patch, work_load, work_irr, work_body_track = work
+    (track_kind, tq, tqd, tacc, tacc_prev, rail_motion, rail_loads, wheel_x, flex_model,
+     flex_shift, flex_work, segment, lumped_model) = track  # fmt: skip
+    if track_kind == TRACK_FLEXIBLE:
+        for w in range(V.N_WHEELSETS):
+            x_w = s + bodies[V.WHEELSET_1 + w, BODY_X] - segment[FT.SEG_ORIGIN]
+            wheel_x[2 * w] = x_w
+            wheel_x[2 * w + 1] = x_w
+        FT.rail_motion_at_wheels(tq, tqd, wheel_x, rail_motion, flex_model)
+    elif track_kind == TRACK_LUMPED:
+        LT.lumped_rail_motion(tq, tqd, rail_motion)
+    vehicle_forces_core(
+        q, qd, damper_state, active_force, passive_dampers, s, speed, bodies, elements,
+        damper_velocities, damper_forces, design_s0, design_ds, design, irr_s0, irr_ds,
+        irregularity, wheel, wheel_meta, rail, rail_meta, contact_params, k_log_ratio,
+        k_nu, k_values, k_slopes, rail_motion, force, damper_rate, damper_force, wheel_out,
+        rail_loads, creep_state, relax, work_track, work_ws, work_rail, work_patch,
+        work_load, work_irr, work_body_track, scan,
+    )  # fmt: skip
+    if track_kind == TRACK_FLEXIBLE:
+        FT.track_derivatives(tq, tqd, rail_loads, wheel_x, tacc, flex_model, flex_work)
+    elif track_kind == TRACK_LUMPED:
+        LT.lumped_derivatives(tq, tqd, rail_loads, tacc, lumped_model)
+    for k in range(V.N_DOF):
+        acc[k] = force[k] / mass[k]
+
+
+@njit
+def step_update(step, s, dt, speed, q, qd, acc_prev, acc, damper_state, damper_rate_prev,
+                damper_rate, track, info):  # fmt: skip
+    """The second half of one Zhai step (``step`` counted from the start, 0 the first, which
+    uses psi = phi = 0): advance vehicle, yaw-damper states and track from the accelerations of
+    :func:`step_derivatives`, let the flexible segment follow the vehicle, check divergence.
+
+    Returns STATUS_OK or STATUS_DIVERGED with ``info`` = (step + 1, dof index, value), the index
+    counting the vehicle's 35 first.
+    """
+    (track_kind, tq, tqd, tacc, tacc_prev, rail_motion, rail_loads, wheel_x, flex_model,
+     flex_shift, flex_work, segment, lumped_model) = track  # fmt: skip
+    first = step == 0
+    psi = 0.0 if first else ZHAI_PSI
+    phi = 0.0 if first else ZHAI_PHI
+    for k in range(V.N_DOF):
+        a_n = acc[k]
+        a_p = acc_prev[k]
+        q[k] += qd[k] * dt + ((0.5 + psi) * a_n - psi * a_p) * dt * dt
+        qd[k] += ((1.0 + phi) * a_n - phi * a_p) * dt
+        acc_prev[k] = a_n
+    for j in range(damper_state.shape[0]):
+        if first:
+            damper_state[j] += damper_rate[j] * dt
+        else:
+            damper_state[j] += (1.5 * damper_rate[j] - 0.5 * damper_rate_prev[j]) * dt
+        damper_rate_prev[j] = damper_rate[j]
+    if track_kind != TRACK_RIGID:
+        FT.zhai_step(dt, first, tq, tqd, tacc, tacc_prev)
+        if track_kind == TRACK_FLEXIBLE:
+            FT.follow_vehicle(s + speed * dt, tq, tqd, tacc_prev, segment, flex_model,
+                              flex_shift, flex_work)  # fmt: skip
+        for k in range(tq.shape[0]):
+            if not (math.isfinite(tq[k]) and math.isfinite(tqd[k])):
+                info[0] = step + 1
+                info[1] = V.N_DOF + k
+                info[2] = tq[k]
+                return STATUS_DIVERGED
+    for k in range(V.N_DOF):
+        value = q[k]
+        coordinate = k % V.COORDS_PER_BODY
+        is_spin = k >= V.WHEELSET_1 * V.COORDS_PER_BODY and coordinate == V.PITCH
+        limit = DIVERGENCE_TRANSLATION if coordinate <= V.VERTICAL else DIVERGENCE_ROTATION
+        if not math.isfinite(value) or not math.isfinite(qd[k]) or (not is_spin and abs(value) > limit):
+            info[0] = step + 1
+            info[1] = k
+            info[2] = value
+            return STATUS_DIVERGED
+    return STATUS_OK
+
+
+@njit
 def integrate(
     n_steps,
     dt,
@@ -88,42 +180,17 @@ def integrate(
     rec_start, ... of the ``rec_*`` arrays. Returns (status, records written); on divergence
     ``info`` holds (step, dof index, value), the index counting the vehicle's 35 first.
     ``creep_state`` and ``relax``: the creep relaxation (vehicle_forces_core), the state
-    advanced once per step.
+    advanced once per step. Each step is :func:`step_derivatives` then :func:`step_update`.
     """
-    (bodies, elements, damper_velocities, damper_forces, design_s0, design_ds, design,
-     irr_s0, irr_ds, irregularity, wheel, wheel_meta, rail, rail_meta, contact_params,
-     k_log_ratio, k_nu, k_values, k_slopes, mass) = model  # fmt: skip
-    work_track, work_ws, work_rail, work_patch, work_load, work_irr, work_body_track = work
-    (track_kind, tq, tqd, tacc, tacc_prev, rail_motion, rail_loads, wheel_x, flex_model,
-     flex_shift, flex_work, segment, lumped_model) = track  # fmt: skip
     scan = np.empty(SCAN_WORK_SIZE)  # the contact's trace-line scan, reused by every wheel
     written = 0
     for n in range(n_steps):
         step = step_counter + n
         t = t0 + n * dt
         s = s0 + speed * n * dt
-        if track_kind == TRACK_FLEXIBLE:
-            for w in range(V.N_WHEELSETS):
-                x_w = s + bodies[V.WHEELSET_1 + w, BODY_X] - segment[FT.SEG_ORIGIN]
-                wheel_x[2 * w] = x_w
-                wheel_x[2 * w + 1] = x_w
-            FT.rail_motion_at_wheels(tq, tqd, wheel_x, rail_motion, flex_model)
-        elif track_kind == TRACK_LUMPED:
-            LT.lumped_rail_motion(tq, tqd, rail_motion)
-        vehicle_forces_core(
-            q, qd, damper_state, active_force, passive_dampers, s, speed, bodies, elements,
-            damper_velocities, damper_forces, design_s0, design_ds, design, irr_s0, irr_ds,
-            irregularity, wheel, wheel_meta, rail, rail_meta, contact_params, k_log_ratio,
-            k_nu, k_values, k_slopes, rail_motion, force, damper_rate, damper_force, wheel_out,
-            rail_loads, creep_state, relax, work_track, work_ws, work_rail, work_patch,
-            work_load, work_irr, work_body_track, scan,
-        )  # fmt: skip
-        if track_kind == TRACK_FLEXIBLE:
-            FT.track_derivatives(tq, tqd, rail_loads, wheel_x, tacc, flex_model, flex_work)
-        elif track_kind == TRACK_LUMPED:
-            LT.lumped_derivatives(tq, tqd, rail_loads, tacc, lumped_model)
-        for k in range(V.N_DOF):
-            acc[k] = force[k] / mass[k]
+        step_derivatives(s, speed, q, qd, damper_state, active_force, passive_dampers, model,
+                         force, acc, damper_rate, damper_force, wheel_out, creep_state, relax,
+                         work, track, scan)  # fmt: skip
         if step % record_every == 0:
             r = rec_start + written
             if r < rec_t.shape[0]:
@@ -139,44 +206,99 @@ def integrate(
                 for j in range(damper_force.shape[0]):
                     rec_damper[r, j] = damper_force[j]
                 written += 1
-        first = step == 0
-        psi = 0.0 if first else ZHAI_PSI
-        phi = 0.0 if first else ZHAI_PHI
-        for k in range(V.N_DOF):
-            a_n = acc[k]
-            a_p = acc_prev[k]
-            q[k] += qd[k] * dt + ((0.5 + psi) * a_n - psi * a_p) * dt * dt
-            qd[k] += ((1.0 + phi) * a_n - phi * a_p) * dt
-            acc_prev[k] = a_n
-        for j in range(damper_state.shape[0]):
-            if first:
-                damper_state[j] += damper_rate[j] * dt
-            else:
-                damper_state[j] += (1.5 * damper_rate[j] - 0.5 * damper_rate_prev[j]) * dt
-            damper_rate_prev[j] = damper_rate[j]
-        if track_kind != TRACK_RIGID:
-            FT.zhai_step(dt, first, tq, tqd, tacc, tacc_prev)
-            if track_kind == TRACK_FLEXIBLE:
-                FT.follow_vehicle(s + speed * dt, tq, tqd, tacc_prev, segment, flex_model,
-                                  flex_shift, flex_work)  # fmt: skip
-            for k in range(tq.shape[0]):
-                if not (math.isfinite(tq[k]) and math.isfinite(tqd[k])):
-                    info[0] = step + 1
-                    info[1] = V.N_DOF + k
-                    info[2] = tq[k]
-                    return STATUS_DIVERGED, written
-        for k in range(V.N_DOF):
-            value = q[k]
-            coordinate = k % V.COORDS_PER_BODY
-            is_spin = k >= V.WHEELSET_1 * V.COORDS_PER_BODY and coordinate == V.PITCH
-            limit = DIVERGENCE_TRANSLATION if coordinate <= V.VERTICAL else DIVERGENCE_ROTATION
-            if (
-                not math.isfinite(value)
-                or not math.isfinite(qd[k])
-                or (not is_spin and abs(value) > limit)
-            ):
-                info[0] = step + 1
-                info[1] = k
-                info[2] = value
-                return STATUS_DIVERGED, written
+        status = step_update(step, s, dt, speed, q, qd, acc_prev, acc, damper_state,
+                             damper_rate_prev, damper_rate, track, info)  # fmt: skip
+        if status != STATUS_OK:
+            return status, written
     return STATUS_OK, written
+
+
+@njit
+def integrate_batch(
+    n_steps,
+    dt,
+    running,
+    step_counter,
+    s0,
+    speed,
+    q,
+    qd,
+    acc_prev,
+    damper_state,
+    damper_rate_prev,
+    active_force,
+    passive_dampers,
+    shared_model,
+    irr_s0,
+    irr_ds,
+    irregularity,
+    force,
+    acc,
+    damper_rate,
+    damper_force,
+    wheel_out,
+    creep_state,
+    relax,
+    work,
+    track_kind,
+    track_q,
+    track_qd,
+    track_acc,
+    track_acc_prev,
+    rail_motion,
+    rail_loads,
+    wheel_x,
+    flex_model,
+    flex_shift,
+    flex_work,
+    segment,
+    lumped_model,
+    status,
+    info,
+):
+    """Advance every vehicle ``b`` with ``running[b]`` by ``n_steps`` steps in one call.
+
+    The same kernels as :func:`integrate` (:func:`step_derivatives`, :func:`step_update`) on
+    vehicle ``b``'s slices of arrays stacked along a leading batch axis: ``step_counter``,
+    ``s0`` (track position at the call), ``speed``, ``irr_s0``, ``irr_ds``: (B,); ``q``,
+    ``qd``, ``acc_prev``, ``force``, ``acc``: (B, 35); damper arrays and ``active_force``:
+    (B, 4); ``wheel_out``, ``creep_state``, ``rail_motion``, ``rail_loads``, ``wheel_x``,
+    ``segment`` and the track states: (B, ...). ``irregularity`` is (B, IRR_SIZE, L): each
+    vehicle's table padded to the longest (the lookup is exact inside a vehicle's own table,
+    which the caller guarantees covers its run). ``shared_model`` is the vehicle/contact tuple
+    of :func:`integrate`'s ``model`` without its irregularity entries (irr_s0, irr_ds, table);
+    ``relax``, ``work`` (scratch), ``passive_dampers`` and the track models are shared, since
+    every vehicle runs the same car on the same track. Vehicle ``b`` gets exactly the
+    operations a single :func:`integrate` call would apply to it, so its results are
+    bit-identical. ``status[b]`` is STATUS_OK or STATUS_DIVERGED (``info[b]`` as in
+    :func:`integrate`); a vehicle that diverges stops there, the others run on.
+    """
+    (bodies, elements, damper_velocities, damper_forces, design_s0, design_ds, design, wheel,
+     wheel_meta, rail, rail_meta, contact_params, k_log_ratio, k_nu, k_values, k_slopes,
+     mass) = shared_model  # fmt: skip
+    scan = np.empty(SCAN_WORK_SIZE)
+    for b in range(q.shape[0]):
+        status[b] = STATUS_OK
+        if not running[b]:
+            continue
+        model = (bodies, elements, damper_velocities, damper_forces, design_s0, design_ds,
+                 design, irr_s0[b], irr_ds[b], irregularity[b], wheel, wheel_meta, rail,
+                 rail_meta, contact_params, k_log_ratio, k_nu, k_values, k_slopes, mass)  # fmt: skip
+        track = (track_kind, track_q[b], track_qd[b], track_acc[b], track_acc_prev[b],
+                 rail_motion[b], rail_loads[b], wheel_x[b], flex_model, flex_shift, flex_work,
+                 segment[b], lumped_model)  # fmt: skip
+        qb, qdb, accb = q[b], qd[b], acc[b]
+        for n in range(n_steps):
+            step = step_counter[b] + n
+            s = s0[b] + speed[b] * n * dt
+            step_derivatives(s, speed[b], qb, qdb, damper_state[b], active_force[b],
+                             passive_dampers, model, force[b], accb, damper_rate[b],
+                             damper_force[b], wheel_out[b], creep_state[b], relax, work, track,
+                             scan)  # fmt: skip
+            code = step_update(step, s, dt, speed[b], qb, qdb, acc_prev[b], accb,
+                               damper_state[b], damper_rate_prev[b], damper_rate[b], track,
+                               info[b])  # fmt: skip
+            if code != STATUS_OK:
+                status[b] = code
+                break
+    return status

@@ -1,0 +1,156 @@
+"""Many simulations of the same car on the same track, stepped in one jitted call.
+
+:class:`SimulationBatch` takes B :class:`~vtenv.physics.simulator.Simulation` objects built
+with the same vehicle, track model, contact and step, stacks their states along a leading batch
+axis and makes each simulation's state arrays views of its row, so every method of a
+simulation (``reset``, ``perturb``, ``evaluate``, ``advance``) keeps working on it and
+:meth:`SimulationBatch.advance` moves all of them at once through
+:func:`~vtenv.physics.solver.integrate_batch` -- the same step kernels as a single
+simulation's :func:`~vtenv.physics.solver.integrate`, so vehicle b's results are bit-identical
+to a single simulation run alone (``tests/physics/test_batch_integrate.py``).
+
+Shared (read-only) between the vehicles: the vehicle, design, contact and Kalker tables, the
+track model arrays and the kernels' scratch arrays. Per vehicle: the state, speed, position,
+step count and the irregularity table, padded to the longest with its edge values (the lookup
+inside a vehicle's own table is unchanged; :meth:`Simulation.check_covered` keeps the run
+inside it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vtenv.physics.simulator import Simulation, SimulationDiverged
+from vtenv.physics.solver import STATUS_DIVERGED, TRACK_KINDS, integrate_batch
+
+#: The state arrays of a Simulation that the batch stacks (each written in place by the
+#: simulation's methods, so views stay valid).
+STATE_ARRAYS = (
+    "q", "qd", "acc_prev", "damper_state", "damper_rate_prev", "active_force", "force", "acc",
+    "damper_rate", "damper_force", "wheel_out", "creep_state", "track_q", "track_qd",
+    "track_acc", "track_acc_prev", "rail_motion", "rail_loads", "_wheel_x", "segment",
+)  # fmt: skip
+
+#: Indices of the irregularity entries (s0, ds, table) in a Simulation's ``_model`` tuple.
+_IRR_ENTRIES = (7, 8, 9)
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.shape(a) == np.shape(b) and np.array_equal(a, b)
+    return a == b
+
+
+class SimulationBatch:
+    """B simulations advanced together (see the module docstring).
+
+    | argument | meaning |
+    |---|---|
+    | sims | the simulations; the same vehicle tables, track model, contact, dt and passive yaw dampers |
+
+    After construction ``sims[b].q`` is ``self.q[b]`` (and so on for :data:`STATE_ARRAYS`).
+    """
+
+    def __init__(self, sims: list[Simulation]):
+        sims = list(sims)
+        if not sims:
+            raise ValueError("SimulationBatch: expected at least one Simulation, got none")
+        first = sims[0]
+        for b, sim in enumerate(sims[1:], start=1):
+            for what, a, c in (
+                ("track", first.track, sim.track),
+                ("dt", first.dt, sim.dt),
+                ("passive_yaw_dampers", first.passive_yaw_dampers, sim.passive_yaw_dampers),
+                ("creep relaxation parameters", first._relax, sim._relax),
+            ):
+                if not _same(a, c):
+                    raise ValueError(
+                        f"SimulationBatch: simulation {b} has {what} = {c!r}, simulation 0 "
+                        f"{a!r}: expected every simulation to run the same car on the same track"
+                    )
+            for k, (a, c) in enumerate(zip(first._model, sim._model, strict=True)):
+                if k not in _IRR_ENTRIES and not _same(a, c):
+                    raise ValueError(
+                        f"SimulationBatch: simulation {b}'s vehicle/track/contact table {k} "
+                        "differs from simulation 0's: expected the same car, design and contact"
+                    )
+        self.sims = sims
+        self.size = len(sims)
+        for name in STATE_ARRAYS:
+            stacked = np.ascontiguousarray(np.stack([getattr(sim, name) for sim in sims]))
+            setattr(self, name, stacked)
+            for b, sim in enumerate(sims):
+                setattr(sim, name, stacked[b])
+        self.dt = first.dt
+        self._track_kind = TRACK_KINDS[first.track]
+        self._passive = 1.0 if first.passive_yaw_dampers else 0.0
+        model = first._model
+        self._shared_model = tuple(v for k, v in enumerate(model) if k not in _IRR_ENTRIES)
+        flex = first._flex_arrays
+        self._flex = (flex.model, flex.shift_model, flex.work)
+        self._lumped_model = first._lumped_arrays.model
+        self._relax = first._relax
+        self._work = first._work
+        self.status = np.zeros(self.size, dtype=np.int64)
+        self.info = np.zeros((self.size, 3))
+        self._step_counter = np.zeros(self.size, dtype=np.int64)
+        self._s0 = np.zeros(self.size)
+        self._speed = np.zeros(self.size)
+        self._irr_s0 = np.zeros(self.size)
+        self._irr_ds = np.ones(self.size)
+        self._irr_tables: list = [None] * self.size
+        self.irregularity = np.zeros((self.size, model[9].shape[0], 2))
+
+    def _sync_irregularity(self) -> None:
+        """Copy in each vehicle's irregularity table if it changed since the last call."""
+        for b, sim in enumerate(self.sims):
+            table = sim._model[9]
+            if self._irr_tables[b] is table:
+                continue
+            n = table.shape[1]
+            if n > self.irregularity.shape[2]:
+                grown = np.empty((self.size, table.shape[0], n))
+                grown[:, :, : self.irregularity.shape[2]] = self.irregularity
+                grown[:, :, self.irregularity.shape[2] :] = self.irregularity[:, :, -1:]
+                self.irregularity = grown
+            self.irregularity[b, :, :n] = table
+            self.irregularity[b, :, n:] = table[:, -1:]
+            self._irr_s0[b] = sim._model[7]
+            self._irr_ds[b] = sim._model[8]
+            self._irr_tables[b] = table
+
+    def advance(self, n_steps: int, running=None) -> list[SimulationDiverged | None]:
+        """Advance every vehicle with ``running[b]`` (default all) by ``n_steps`` steps.
+
+        Returns, per vehicle, None or the :class:`SimulationDiverged` a single simulation's
+        ``advance`` would have raised (that vehicle's step count is then not advanced).
+        """
+        running = np.ones(self.size, dtype=np.bool_) if running is None else running
+        running = np.ascontiguousarray(running, dtype=np.bool_)
+        if running.shape != (self.size,):
+            raise ValueError(f"running: shape {running.shape}, expected ({self.size},)")
+        self._sync_irregularity()
+        for b, sim in enumerate(self.sims):
+            self._step_counter[b] = sim.steps
+            self._s0[b] = sim.position
+            self._speed[b] = sim.speed
+        flex_model, flex_shift, flex_work = self._flex
+        integrate_batch(
+            n_steps, self.dt, running, self._step_counter, self._s0, self._speed, self.q,
+            self.qd, self.acc_prev, self.damper_state, self.damper_rate_prev, self.active_force,
+            self._passive, self._shared_model, self._irr_s0, self._irr_ds, self.irregularity,
+            self.force, self.acc, self.damper_rate, self.damper_force, self.wheel_out,
+            self.creep_state, self._relax, self._work, self._track_kind, self.track_q,
+            self.track_qd, self.track_acc, self.track_acc_prev, self.rail_motion,
+            self.rail_loads, self._wheel_x, flex_model, flex_shift, flex_work, self.segment,
+            self._lumped_model, self.status, self.info,
+        )  # fmt: skip
+        errors: list[SimulationDiverged | None] = [None] * self.size
+        for b, sim in enumerate(self.sims):
+            if not running[b]:
+                continue
+            if self.status[b] == STATUS_DIVERGED:
+                errors[b] = sim.divergence(self.info[b])
+            else:
+                sim.advanced(n_steps)
+        return errors
