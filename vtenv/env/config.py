@@ -76,7 +76,7 @@ class EnvConfig:
     |---|---|---|---|
     | scenario | - | "tangent_worn_wheels" | name (configs/scenarios) or path of a scenario |
     | vehicle | - | scen. | built-in vehicle name or vehicle YAML path |
-    | track | - | "rigid" | "rigid", "lumped", "flexible" (see the README's track coupling) |
+    | track | - | "flexible" | "flexible", "lumped", "rigid" (see the README's track coupling) |
     | speed_kmh | km/h | scen. | fixed forward speed, > 0 |
     | speed_range_kmh | km/h | none | [low, high], drawn uniformly per episode (reset seed) |
     | irregularity_spectrum | - | scen. | name in ``irregularity.SPECTRA``; "none": perfect track |
@@ -118,7 +118,7 @@ class EnvConfig:
 
     scenario: str = "tangent_worn_wheels"
     vehicle: str | None = None
-    track: str = "rigid"  # "flexible" once the coupled flexible track is stable (README)
+    track: str = "flexible"  # the default: the coupled flexible 3-D track
     speed_kmh: float | None = None
     speed_range_kmh: tuple[float, float] | None = None
     irregularity_spectrum: str | None = None

@@ -8,6 +8,10 @@ registers). A change to the dynamics, reward or observation bumps the version (d
 from __future__ import annotations
 
 ENTRY_POINT = "vtenv.env.yaw_damper:YawDamperEnv"
+#: ``gymnasium.make_vec(id, num_envs=B, **options)``: the batched environment (one jitted call
+#: steps all B cars; vtenv/env/vector.py). ``vectorization_mode="sync"`` still gives
+#: gymnasium's SyncVectorEnv of single environments.
+VECTOR_ENTRY_POINT = "vtenv.env.vector:YawDamperVectorEnv"
 
 #: id -> default options (the caller's keyword arguments override them).
 ENV_IDS = {
@@ -22,4 +26,5 @@ def register_envs() -> None:
 
     for env_id, kwargs in ENV_IDS.items():
         if env_id not in gymnasium.registry:
-            gymnasium.register(id=env_id, entry_point=ENTRY_POINT, kwargs=dict(kwargs))
+            gymnasium.register(id=env_id, entry_point=ENTRY_POINT,
+                               vector_entry_point=VECTOR_ENTRY_POINT, kwargs=dict(kwargs))

@@ -26,6 +26,7 @@ generator, as a single environment's unseeded resets do.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 
 import gymnasium as gym
@@ -51,6 +52,25 @@ def sub_env_seeds(seed, num_envs: int) -> list[int | None]:
     )
 
 
+def replicate(env: YawDamperEnv) -> YawDamperEnv:
+    """A fresh copy of a just-built environment that shares its read-only set-up.
+
+    Equal to constructing ``YawDamperEnv`` with the same options (the tests compare them bit
+    for bit) at ~10 ms instead of ~2 s: the coupled static equilibrium (three dense solves of
+    the flexible track) and the mounted profiles, vehicle and track tables are the same for
+    every car and are shared, not recomputed; the state arrays, actuators, sensors, monitors and
+    generators are the copy's own.
+    """
+    if env._np_random is not None or not env._done:
+        raise ValueError("replicate: expected an environment that has not been reset yet")
+    sim = env.sim
+    shared = (sim.pair, sim._flexible, sim._lumped, sim._flex_arrays, sim._lumped_arrays,
+              sim.vehicle, sim.contact, sim.tables, sim.design, sim._static, env.scenario,
+              env.vehicle, env.config)  # fmt: skip
+    memo = {id(obj): obj for obj in shared if obj is not None}
+    return copy.deepcopy(env, memo)
+
+
 class YawDamperBatch:
     """B environments with one batched physics call per actuator update (module docstring).
 
@@ -62,12 +82,9 @@ class YawDamperBatch:
         if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or num_envs < 1:
             raise ValueError(f"num_envs = {num_envs!r}: expected an integer >= 1")
         self.num_envs = int(num_envs)
-        self.envs = [YawDamperEnv(config, render_mode=render_mode, **options)]
-        # the others take the first one's resolved configuration (the same validated options)
-        for _ in range(1, self.num_envs):
-            self.envs.append(YawDamperEnv(self.envs[0].config, render_mode=render_mode))
+        first = YawDamperEnv(config, render_mode=render_mode, **options)
+        self.envs = [first] + [replicate(first) for _ in range(1, self.num_envs)]
         self.batch = SimulationBatch([env.sim for env in self.envs])
-        first = self.envs[0]
         self.updates_per_step = first.updates_per_step
         self.physics_per_update = first.physics_per_update
 
