@@ -1,4 +1,4 @@
-"""The batched environment: gymnasium VectorEnv and SB3 VecEnv, each car a single env bit for bit."""
+"""The batched environment (gymnasium VectorEnv, SB3 VecEnv): each car a single env, bit for bit."""
 
 from __future__ import annotations
 

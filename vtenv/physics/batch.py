@@ -46,7 +46,7 @@ class SimulationBatch:
 
     | argument | meaning |
     |---|---|
-    | sims | the simulations; the same vehicle tables, track model, contact, dt and passive yaw dampers |
+    | sims | simulations of the same car (tables), track model, contact, dt, passive dampers |
 
     After construction ``sims[b].q`` is ``self.q[b]`` (and so on for :data:`STATE_ARRAYS`).
     """

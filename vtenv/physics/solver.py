@@ -124,7 +124,11 @@ def step_update(step, s, dt, speed, q, qd, acc_prev, acc, damper_state, damper_r
         coordinate = k % V.COORDS_PER_BODY
         is_spin = k >= V.WHEELSET_1 * V.COORDS_PER_BODY and coordinate == V.PITCH
         limit = DIVERGENCE_TRANSLATION if coordinate <= V.VERTICAL else DIVERGENCE_ROTATION
-        if not math.isfinite(value) or not math.isfinite(qd[k]) or (not is_spin and abs(value) > limit):
+        if (
+            not math.isfinite(value)
+            or not math.isfinite(qd[k])
+            or (not is_spin and abs(value) > limit)
+        ):
             info[0] = step + 1
             info[1] = k
             info[2] = value
@@ -283,7 +287,8 @@ def integrate_batch(
             continue
         model = (bodies, elements, damper_velocities, damper_forces, design_s0, design_ds,
                  design, irr_s0[b], irr_ds[b], irregularity[b], wheel, wheel_meta, rail,
-                 rail_meta, contact_params, k_log_ratio, k_nu, k_values, k_slopes, mass)  # fmt: skip
+                 rail_meta, contact_params, k_log_ratio, k_nu, k_values, k_slopes,
+                 mass)  # fmt: skip
         track = (track_kind, track_q[b], track_qd[b], track_acc[b], track_acc_prev[b],
                  rail_motion[b], rail_loads[b], wheel_x[b], flex_model, flex_shift, flex_work,
                  segment[b], lumped_model)  # fmt: skip
