@@ -46,7 +46,8 @@ def sb3_vec_env_class():
             first = self.envs[0]
             super().__init__(self.core.num_envs, first.observation_space, first.action_space)
             self.render_mode = render_mode
-            self.metadata = dict(first.metadata)
+            # SB3's own render modes (it tiles rgb_array frames for "human"), the env's fps
+            self.metadata = dict(self.metadata, render_fps=first.metadata["render_fps"])
             self._actions = None
             self._obs = np.zeros((self.num_envs, *first.observation_space.shape), np.float32)
 
