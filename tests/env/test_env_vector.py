@@ -196,3 +196,22 @@ def test_sb3_ppo_runs_on_the_batched_env():
     action, _ = model.predict(obs, deterministic=True)
     assert action.shape == (2, 4) and np.all(np.abs(action) <= 1.0)
     env.close()
+
+
+def test_a_diverging_car_terminates_alone_as_a_single_env_would(venv, singles):
+    from vtenv.physics.vehicle import layout as V
+
+    venv.reset(seed=60)
+    singles[1].reset(seed=61)
+    for env in (venv.unwrapped.envs[1], singles[1].unwrapped):
+        env.sim.perturb(V.CARBODY, V.LATERAL, 0.2)  # beyond the divergence limit (0.1 m)
+    action = np.full((N, 4), 0.3, np.float32)
+    obs_v, rew_v, term_v, trunc_v, info_v = venv.step(action)
+    obs, reward, terminated, truncated, info = singles[1].step(action[1])
+    assert list(term_v) == [False, True, False] and not trunc_v.any()
+    assert info_v["termination"][1] == info["termination"] == "diverged"
+    assert info_v["termination_message"][1] == info["termination_message"]
+    assert "carbody lateral displacement" in info["termination_message"]
+    assert np.array_equal(obs_v[1], obs) and rew_v[1] == reward
+    assert info_v["termination"][0] is None and info_v["termination"][2] is None
+    assert venv.step(action)[1][1] == 0.0  # next step: the diverged car is reset
