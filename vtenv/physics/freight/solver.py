@@ -1,0 +1,160 @@
+"""Time integration of the wagon: Zhai's explicit two-step method, coupled to the track.
+
+The loop of :func:`vtenv.physics.solver.integrate` for the freight layout (59 DOF): the same
+Zhai update (psi = phi = 0.5; 0 on the first step), the same track coupling (rails' motion under
+the wheels into the contact, contact forces onto the rails, the track advanced by the same step,
+the flexible segment following the vehicle) and the same divergence check. The wagon has no
+Maxwell states; its friction anchors are moved inside the force evaluation (return mapping,
+``freight_forces_core`` with ``update_friction``), which Zhai's method calls once per step at
+the new state.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from vtenv._jit import njit
+from vtenv.physics.contact.geometry import SCAN_WORK_SIZE
+from vtenv.physics.freight import layout as F
+from vtenv.physics.freight.model import BODY_X, freight_forces_core
+from vtenv.physics.solver import (
+    DIVERGENCE_ROTATION,
+    DIVERGENCE_TRANSLATION,
+    STATUS_DIVERGED,
+    STATUS_OK,
+    TRACK_FLEXIBLE,
+    TRACK_LUMPED,
+    TRACK_RIGID,
+    ZHAI_PHI,
+    ZHAI_PSI,
+)
+from vtenv.physics.track import flexible as FT
+from vtenv.physics.track import lumped as LT
+
+
+@njit
+def integrate_freight(
+    n_steps,
+    dt,
+    record_every,
+    step_counter,
+    t0,
+    s0,
+    speed,
+    q,
+    qd,
+    acc_prev,
+    friction_state,
+    model,
+    force,
+    acc,
+    wheel_out,
+    element_out,
+    creep_state,
+    relax,
+    work,
+    track,
+    rec_t,
+    rec_s,
+    rec_q,
+    rec_qd,
+    rec_acc,
+    rec_wheel,
+    rec_start,
+    info,
+):
+    """Advance ``n_steps`` steps in place; record every ``record_every``-th step.
+
+    As :func:`vtenv.physics.solver.integrate` (``model``: the wagon's arrays, see
+    :class:`~vtenv.physics.freight.simulator.FreightSimulation`; ``track``: the same coupling
+    tuple). Returns (status, records written); on divergence ``info`` holds (step, index,
+    value), the index counting the wagon's 59 coordinates first.
+    """
+    (bodies, elements, design_s0, design_ds, design, irr_s0, irr_ds, irregularity, wheel,
+     wheel_meta, rail, rail_meta, contact_params, k_log_ratio, k_nu, k_values, k_slopes,
+     mass) = model  # fmt: skip
+    work_track, work_ws, work_rail, work_patch, work_load, work_irr, work_body_track = work
+    (track_kind, tq, tqd, tacc, tacc_prev, rail_motion, rail_loads, wheel_x, flex_model,
+     flex_shift, flex_work, segment, lumped_model) = track  # fmt: skip
+    scan = np.empty(SCAN_WORK_SIZE)
+    written = 0
+    for n in range(n_steps):
+        step = step_counter + n
+        t = t0 + n * dt
+        s = s0 + speed * n * dt
+        if track_kind == TRACK_FLEXIBLE:
+            for w in range(F.N_WHEELSETS):
+                x_w = s + bodies[F.WHEELSET_1 + w, BODY_X] - segment[FT.SEG_ORIGIN]
+                wheel_x[2 * w] = x_w
+                wheel_x[2 * w + 1] = x_w
+            FT.rail_motion_at_wheels(tq, tqd, wheel_x, rail_motion, flex_model)
+        elif track_kind == TRACK_LUMPED:
+            LT.lumped_rail_motion(tq, tqd, rail_motion)
+        freight_forces_core(
+            q, qd, friction_state, True, s, speed, bodies, elements, design_s0, design_ds,
+            design, irr_s0, irr_ds, irregularity, wheel, wheel_meta, rail, rail_meta,
+            contact_params, k_log_ratio, k_nu, k_values, k_slopes, rail_motion, force,
+            wheel_out, element_out, rail_loads, creep_state, relax, work_track, work_ws,
+            work_rail, work_patch, work_load, work_irr, work_body_track, scan,
+        )  # fmt: skip
+        if track_kind == TRACK_FLEXIBLE:
+            FT.track_derivatives(tq, tqd, rail_loads, wheel_x, tacc, flex_model, flex_work)
+        elif track_kind == TRACK_LUMPED:
+            LT.lumped_derivatives(tq, tqd, rail_loads, tacc, lumped_model)
+        for k in range(F.N_DOF):
+            acc[k] = force[k] / mass[k]
+        if step % record_every == 0:
+            r = rec_start + written
+            if r < rec_t.shape[0]:
+                rec_t[r] = t
+                rec_s[r] = s
+                for k in range(F.N_DOF):
+                    rec_q[r, k] = q[k]
+                    rec_qd[r, k] = qd[k]
+                    rec_acc[r, k] = acc[k]
+                for w in range(wheel_out.shape[0]):
+                    for c in range(wheel_out.shape[1]):
+                        rec_wheel[r, w, c] = wheel_out[w, c]
+                written += 1
+        first = step == 0
+        psi = 0.0 if first else ZHAI_PSI
+        phi = 0.0 if first else ZHAI_PHI
+        for k in range(F.N_DOF):
+            a_n = acc[k]
+            a_p = acc_prev[k]
+            q[k] += qd[k] * dt + ((0.5 + psi) * a_n - psi * a_p) * dt * dt
+            qd[k] += ((1.0 + phi) * a_n - phi * a_p) * dt
+            acc_prev[k] = a_n
+        if track_kind != TRACK_RIGID:
+            FT.zhai_step(dt, first, tq, tqd, tacc, tacc_prev)
+            if track_kind == TRACK_FLEXIBLE:
+                FT.follow_vehicle(s + speed * dt, tq, tqd, tacc_prev, segment, flex_model,
+                                  flex_shift, flex_work)  # fmt: skip
+            for k in range(tq.shape[0]):
+                if not (math.isfinite(tq[k]) and math.isfinite(tqd[k])):
+                    info[0] = step + 1
+                    info[1] = F.N_DOF + k
+                    info[2] = tq[k]
+                    return STATUS_DIVERGED, written
+        for k in range(F.N_DOF):
+            value = q[k]
+            if k >= F.SIDEFRAME_X0:
+                coordinate = F.LATERAL  # a translation
+                is_spin = False
+            else:
+                coordinate = k % F.COORDS_PER_BODY
+                body = k // F.COORDS_PER_BODY
+                is_spin = (F.WHEELSET_1 <= body <= F.WHEELSET_4) and coordinate == F.PITCH
+            limit = DIVERGENCE_TRANSLATION if coordinate <= F.VERTICAL else DIVERGENCE_ROTATION
+            if (
+                not math.isfinite(value)
+                or not math.isfinite(qd[k])
+                or (not is_spin and abs(value) > limit)
+            ):
+                info[0] = step + 1
+                info[1] = k
+                info[2] = value
+                return STATUS_DIVERGED, written
+    return STATUS_OK, written
