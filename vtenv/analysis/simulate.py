@@ -50,6 +50,19 @@ def prepare_simulation(scenario):
 # ------------------------------------------------------------------------------------------------
 
 
+def _layout_names(results, sim) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]:
+    """(coordinate names, body names, yaw-damper names) of the run's vehicle layout.
+
+    The freight wagon (``vtenv.physics.freight``) records 59 coordinates and has no yaw
+    dampers; its first 35 coordinates are named like the passenger car's bodies' (bolsters in
+    the frame slots), so the named quantities below are the same for both.
+    """
+    dof_names = tuple(results.meta.get("dof_names", DOF_NAMES))
+    layout = getattr(sim, "layout", V)
+    dampers = tuple(V.YAW_DAMPER_NAMES[: results.damper_force.shape[1]])
+    return dof_names, tuple(layout.BODY_NAMES), dampers
+
+
 def timeseries_arrays(results, sim) -> dict[str, np.ndarray]:
     """Everything ``timeseries.npz`` holds: the raw records and the named quantities.
 
@@ -59,6 +72,7 @@ def timeseries_arrays(results, sim) -> dict[str, np.ndarray]:
     ``yaw_damper_names``, ``body_names`` and ``body_x_m``; the named quantities of
     :func:`~vtenv.analysis.quantities.named_timeseries`.
     """
+    dof_names, body_names, damper_names = _layout_names(results, sim)
     arrays = {
         "t": results.t,
         "s": results.s,
@@ -67,11 +81,11 @@ def timeseries_arrays(results, sim) -> dict[str, np.ndarray]:
         "acc": results.acc,
         "wheel": results.wheel,
         "damper_force": results.damper_force,
-        "dof_names": np.array(DOF_NAMES),
+        "dof_names": np.array(dof_names),
         "wheel_names": np.array(V.WHEEL_NAMES),
         "wheel_columns": np.array(WHEEL_OUTPUT_NAMES),
-        "yaw_damper_names": np.array(V.YAW_DAMPER_NAMES),
-        "body_names": np.array(V.BODY_NAMES),
+        "yaw_damper_names": np.array(damper_names, dtype=str),
+        "body_names": np.array(body_names),
         "body_x_m": body_offsets(sim),
         "speed_m_s": np.array(results.speed),
         "static_wheel_load_N": np.array(results.static_wheel_load),
@@ -103,11 +117,13 @@ def timeseries_columns(results, sim) -> dict[str, np.ndarray]:
         columns[f"frame{f + 1}_lateral_acc_ms2"] = named["frame_lateral_acc_ms2"][:, f]
     columns["carbody_lateral_acc_ms2"] = named["carbody_lateral_acc_ms2"]
     columns["carbody_vertical_acc_ms2"] = named["carbody_vertical_acc_ms2"]
-    for k, name in enumerate(V.YAW_DAMPER_NAMES):
+    dof_names, _, damper_names = _layout_names(results, sim)
+    for k, name in enumerate(damper_names):
         columns[f"yaw_damper_{name}_kN"] = results.damper_force[:, k] * 1e-3
-    for i, name in enumerate(DOF_NAMES):
+    for i, name in enumerate(dof_names):
         coordinate = i % V.COORDS_PER_BODY
-        unit = "m" if coordinate in (V.LATERAL, V.VERTICAL) else "rad"
+        translation = coordinate in (V.LATERAL, V.VERTICAL) or name.endswith(".longitudinal")
+        unit = "m" if translation else "rad"
         columns[f"{name}_{unit}"] = results.q[:, i]
     return columns
 

@@ -176,9 +176,14 @@ class Scenario:
         return self.speed_kmh / 3.6
 
     def vehicle_params(self) -> PassengerCar:
+        """The vehicle: a PassengerCar, or a FreightWagon for a ``type: freight_wagon`` YAML."""
         data = read_yaml(_vehicle_path(self.vehicle, Path(self.base_dir)))
         if self.vehicle_overrides:
             data = _merge(data, self.vehicle_overrides)
+        from vtenv.physics.freight.params import is_freight, wagon_from_dict
+
+        if is_freight(data):
+            return wagon_from_dict(data)
         return vehicle_from_dict(data)
 
     def run_length(self, vehicle: PassengerCar) -> tuple[float, float]:
@@ -295,15 +300,25 @@ def build(scenario: Scenario):
         fade_start = scenario.track.start_m + reach + IRREGULARITY_LEAD_M
         irregularity = IR.fade_in(irregularity, fade_start, IRREGULARITY_FADE_M)
         lead_in = (fade_start, fade_start + IRREGULARITY_FADE_M)
-    sim = Simulation(
-        vehicle,
-        scenario.speed,
-        design=design,
-        irregularity=irregularity,
-        contact=scenario.contact,
-        dt=scenario.dt_s,
-        start=scenario.track.start_m,
-    )
+    from vtenv.physics.freight.params import FreightWagon
+
+    if isinstance(vehicle, FreightWagon):  # the wagon's own model, on the scenario's track
+        from vtenv.physics.freight.simulator import FreightSimulation
+
+        sim = FreightSimulation(vehicle, scenario.speed, design=design, irregularity=irregularity,
+                                contact=scenario.contact, dt=scenario.dt_s,
+                                start=scenario.track.start_m, track=scenario.track.model,
+                                track_spec=scenario.track.spec)  # fmt: skip
+    else:
+        sim = Simulation(
+            vehicle,
+            scenario.speed,
+            design=design,
+            irregularity=irregularity,
+            contact=scenario.contact,
+            dt=scenario.dt_s,
+            start=scenario.track.start_m,
+        )
     for w in V.WHEELSETS:
         sim.perturb(w, V.LATERAL, scenario.initial.wheelset_lateral_mm * 1e-3)
     sim.perturb(V.CARBODY, V.LATERAL, scenario.initial.carbody_lateral_mm * 1e-3)

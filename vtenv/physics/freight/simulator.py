@@ -54,6 +54,9 @@ class FreightSimulation(Simulation):
     and ignored: a freight wagon has none).
     """
 
+    #: The state layout (names of the 59 coordinates and 11 bodies), for clients.
+    layout = F
+
     def __init__(
         self,
         vehicle: FreightWagon,

@@ -1,0 +1,20 @@
+# The loaded counterpart of the paper's empty C62 case (paper_c62_empty_78kmh.yaml): the same
+# wagon with a 60 t payload, same track, irregularity and speed. Loaded three-piece bogies are
+# far more stable (friction and gravitational stiffness grow with the load): no hunting expected.
+name: paper_c62_loaded_78kmh
+description: loaded C62 wagon, LM-like tread (LMA) on UIC60 1:40, 78 km/h, tangent, Chinese trunk-line irregularity
+vehicle: c62_loaded
+speed_kmh: 78
+duration_s: 20.0
+record_rate_hz: 500
+track:
+  model: flexible               # the paper's coupled model (rigid / lumped for comparison)
+  design: tangent
+irregularity:
+  spectrum: chinese_trunk_line  # the paper's "我国干线谱"
+  band_m: [1.0, 50.0]
+  seed: 1
+contact:
+  normal: paper_g               # the paper's eq (1), N = (delta_n / G)^1.5
+  tread: lm                     # G = 4.57 R^-0.149 x 1e-8 (worn-type tread); "conical" for TB
+  creep: kalker_she
