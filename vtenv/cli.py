@@ -1245,8 +1245,11 @@ def resolve_vehicle(spec: str):
             )
     data = read_yaml(path)
     if "carbody" in data:
+        from vtenv.physics.freight.params import is_freight, wagon_from_dict
+
+        parse = wagon_from_dict if is_freight(data) else vehicle_from_dict
         try:
-            return vehicle_from_dict(data), None, 1.0e-4, f"vehicle {path}"
+            return parse(data), None, 1.0e-4, f"vehicle {path}"
         except ValueError as error:
             raise ValueError(f"{path}: {error}") from None
     scenario = load_scenario(path)
@@ -1261,7 +1264,6 @@ def _cmd_critical_speed(args: argparse.Namespace, command: list[str]) -> int:
     from vtenv.analysis import critical_speed as CS
     from vtenv.analysis.figures import critical_speed_png
     from vtenv.physics import profiles as P
-    from vtenv.physics.simulator import Simulation
 
     prefix = f"{PROG} critical-speed"
     try:
@@ -1297,7 +1299,7 @@ def _cmd_critical_speed(args: argparse.Namespace, command: list[str]) -> int:
         )
     try:
         vehicle = dataclasses.replace(vehicle, **changes)
-        Simulation(vehicle, args.low / 3.6, contact=contact, dt=dt)  # mounts the profiles
+        CS.simulation_class(vehicle)(vehicle, args.low / 3.6, contact=contact, dt=dt)  # mounts
     except ValueError as error:
         print(f"{prefix}: error: {source}: {error}", file=sys.stderr)
         return 2

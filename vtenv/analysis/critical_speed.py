@@ -189,6 +189,19 @@ def bisect_critical_speed(
     return "bracketed", stable, hunting, trials
 
 
+def simulation_class(vehicle):
+    """The simulator of a vehicle: FreightSimulation for a FreightWagon, else Simulation."""
+    from vtenv.physics.freight.params import FreightWagon
+
+    if isinstance(vehicle, FreightWagon):
+        from vtenv.physics.freight.simulator import FreightSimulation
+
+        return FreightSimulation
+    from vtenv.physics.simulator import Simulation
+
+    return Simulation
+
+
 def hunting_trial(
     vehicle,
     speed_kmh: float,
@@ -204,10 +217,10 @@ def hunting_trial(
     pair=None,
 ) -> Trial:
     """One trial of the method (module docstring) at ``speed_kmh`` on tangent perfect track."""
-    from vtenv.physics.simulator import Simulation, SimulationDiverged
+    from vtenv.physics.simulator import SimulationDiverged
 
     started = time.perf_counter()
-    sim = Simulation(
+    sim = simulation_class(vehicle)(
         vehicle,
         speed_kmh / 3.6,
         contact=contact,
@@ -258,13 +271,12 @@ def critical_speed(
     yaw_dampers: bool = True,
     on_trial: Callable[[Trial], None] | None = None,
 ) -> CriticalSpeedResult:
-    """Nonlinear critical speed of ``vehicle`` (a PassengerCar) on tangent perfect track.
+    """Nonlinear critical speed of ``vehicle`` (a PassengerCar or a FreightWagon) on tangent
+    perfect track.
 
     See the module docstring for the method and its criteria; ``contact`` is a ContactModel
     (default: the default model), ``on_trial`` is called after each trial (progress).
     """
-    from vtenv.physics.simulator import Simulation
-
     _check(low_kmh, high_kmh, tolerance_kmh)
     if not (math.isfinite(duration_s) and duration_s >= 2.0 * window_s > 0.0):
         raise ValueError(
@@ -273,7 +285,8 @@ def critical_speed(
     if not (math.isfinite(perturbation_mm) and 0.0 < perturbation_mm <= 20.0):
         raise ValueError(f"perturbation_mm = {perturbation_mm!r}: expected 0 < mm <= 20")
     started = time.perf_counter()
-    pair = Simulation(vehicle, low_kmh / 3.6, contact=contact, dt=dt).pair  # mounted once
+    simulation = simulation_class(vehicle)
+    pair = simulation(vehicle, low_kmh / 3.6, contact=contact, dt=dt).pair  # mounted once
 
     def evaluate(speed: float) -> Trial:
         trial = hunting_trial(
@@ -332,4 +345,5 @@ __all__ = [
     "bisect_critical_speed",
     "critical_speed",
     "hunting_trial",
+    "simulation_class",
 ]

@@ -51,7 +51,8 @@ centre_plate:
   vertical_stiffness: 2.0e8    # N/m, choice (cast steel plate and bowl, linearised)
   vertical_damping: 1.0e5      # N s/m, choice (~15 % of critical on the bolster)
   lateral_stiffness: 5.0e7     # N/m, choice (the bowl's rim)
-  friction: 0.30         # -, choice (dry plate)
+  friction: 0.10         # -, choice (greased plate, the usual practice for 转8A centre plates;
+                         # a dry 0.3 raises the empty wagon's hunting speed to ~100 km/h)
   presliding_stiffness: 5.0e6  # N m/rad, choice (regularisation: 0.4 mrad stick at 2.2 kN m)
   stick_damping: 6.0e3   # N m s/rad, choice (~10 % of critical on bolster yaw)
 side_bearer:
