@@ -271,3 +271,51 @@ def test_conical_tb_tread_option():
                             contact=ContactModel(normal="paper_g", tread="conical"))  # fmt: skip
     np.testing.assert_allclose(sim.wheel_out[:, WO_VERTICAL_FORCE],
                                sim.tables.static_wheel_load, rtol=5e-3)  # fmt: skip
+
+
+def test_scenario_builds_the_wagon_on_the_coupled_flexible_track():
+    """The paper's scenario: FreightSimulation on the flexible track, started in the coupled
+    static equilibrium (every wheel at Q0 within 0.5 %, the rails sagged under them)."""
+    from vtenv.config.scenario import build, load_scenario
+
+    scenario = dataclasses.replace(load_scenario("paper_c62_empty_78kmh"), duration_s=0.2)
+    sim = build(scenario)
+    assert isinstance(sim, FreightSimulation) and sim.track == "flexible"
+    np.testing.assert_allclose(sim.wheel_out[:, WO_VERTICAL_FORCE],
+                               sim.tables.static_wheel_load, rtol=5e-3)  # fmt: skip
+    assert np.all(sim.rail_motion[:, 0:2] != 0.0)  # the rails carry the wagon
+    res = sim.run(0.1, record_rate=500)
+    # rolling over discrete sleepers (0.6 m at 21.7 m/s, 36 Hz) modulates the loads by ~1 %
+    np.testing.assert_allclose(res.wheel[:, :, WO_VERTICAL_FORCE],
+                               sim.tables.static_wheel_load, rtol=0.02)  # fmt: skip
+    mean = res.wheel[:, :, WO_VERTICAL_FORCE].mean()
+    assert mean == pytest.approx(sim.tables.static_wheel_load, rel=5e-3)
+
+
+def test_critical_speed_dispatches_on_the_vehicle_type():
+    from vtenv.analysis.critical_speed import simulation_class
+    from vtenv.physics.simulator import Simulation
+
+    assert simulation_class(load("c62_empty")) is FreightSimulation
+    from vtenv.physics.vehicle.params import vehicle_from_dict
+
+    car = vehicle_from_dict(yaml.safe_load((CONFIGS / "chinese_passenger_car.yaml").read_text()))
+    assert simulation_class(car) is Simulation
+
+
+@pytest.mark.slow
+def test_empty_wagon_hunts_at_78_kmh_and_the_loaded_one_does_not():
+    """Perfect tangent track, every wheelset kicked 10 mm: the empty wagon settles on a flange-
+    to-flange limit cycle (amplitude > 5 mm, 1.5-3.5 Hz); the loaded wagon's motion stays below
+    0.5 mm (no bogie hunting)."""
+    from vtenv.analysis.critical_speed import hunting_trial
+    from vtenv.config.scenario import load_scenario
+
+    contact = load_scenario("paper_c62_empty_78kmh").contact
+    empty = hunting_trial(load("c62_empty"), 78.0, contact=contact, perturbation_mm=10.0,
+                          duration_s=6.0)  # fmt: skip
+    assert empty.hunting and empty.amplitude_mm > 5.0
+    assert 1.5 < empty.frequency_hz < 3.5
+    loaded = hunting_trial(load("c62_loaded"), 78.0, contact=contact, perturbation_mm=10.0,
+                           duration_s=6.0)  # fmt: skip
+    assert loaded.amplitude_mm < 0.5
