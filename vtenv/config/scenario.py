@@ -302,25 +302,23 @@ def build(scenario: Scenario):
         lead_in = (fade_start, fade_start + IRREGULARITY_FADE_M)
     from vtenv.physics.freight.params import FreightWagon
 
-    if isinstance(vehicle, FreightWagon):  # the wagon's own model, on the scenario's track
-        from vtenv.physics.freight.simulator import FreightSimulation
-
-        sim = FreightSimulation(vehicle, scenario.speed, design=design, irregularity=irregularity,
-                                contact=scenario.contact, dt=scenario.dt_s,
-                                start=scenario.track.start_m, track=scenario.track.model,
-                                track_spec=scenario.track.spec)  # fmt: skip
-    else:
-        sim = Simulation(
-            vehicle,
-            scenario.speed,
-            design=design,
-            irregularity=irregularity,
-            contact=scenario.contact,
-            dt=scenario.dt_s,
-            start=scenario.track.start_m,
-        )
+    simulation = Simulation
+    if isinstance(vehicle, FreightWagon):  # the wagon's own model (vtenv/physics/freight)
+        from vtenv.physics.freight.simulator import FreightSimulation as simulation
+    sim = simulation(
+        vehicle,
+        scenario.speed,
+        design=design,
+        irregularity=irregularity,
+        contact=scenario.contact,
+        dt=scenario.dt_s,
+        start=scenario.track.start_m,
+        track=scenario.track.model,
+        track_spec=scenario.track.spec,
+    )
     for w in V.WHEELSETS:
         sim.perturb(w, V.LATERAL, scenario.initial.wheelset_lateral_mm * 1e-3)
     sim.perturb(V.CARBODY, V.LATERAL, scenario.initial.carbody_lateral_mm * 1e-3)
+    sim.evaluate()  # forces and the creep relaxation's state at the perturbed start
     sim.irregularity_lead_in = lead_in  # (from_m, to_m) of the cos^2 fade-in, or None
     return sim

@@ -59,7 +59,6 @@ from vtenv._jit import njit
 from vtenv.physics.contact import layout as CL
 from vtenv.physics.contact.geometry import SCAN_WORK_SIZE
 from vtenv.physics.freight import layout as F
-from vtenv.physics.freight.wheelsets import wheelset_contact
 from vtenv.physics.vehicle.model import (
     GRAVITY,
     TRACK_CANT,
@@ -71,6 +70,7 @@ from vtenv.physics.vehicle.model import (
     TRACK_OFFSET,
     track_at,
 )
+from vtenv.physics.vehicle.wheelsets import wheelset_contact
 
 # --- body table columns --------------------------------------------------------------------
 BODY_X = 0  # m, longitudinal position of the centre in vehicle coordinates (as vehicle.model)

@@ -1,12 +1,12 @@
 """One wheelset on its rails: both wheels' contact, the loads on the wheelset and on the rails.
 
-TEMPORARY COPY (issue 7, freight branch): the per-wheelset contact loop of the passenger car's
-``vehicle_forces_core``, with the signature of the shared ``vtenv/physics/vehicle/wheelsets.py``
-that the lead is extracting on main. When main has that module, merge main and import
-``wheelset_contact`` from there instead (delete this file). Nothing here is freight-specific:
-a wheelset is a body whose five coordinates follow the per-body order (lateral, vertical, roll,
-spin perturbation as PITCH, yaw) from index ``i`` of ``q``; the rails' state under each wheel is
-the irregularity plus their own motion; the contact is ``contact/wheel.py: wheel_contact_trig``.
+Shared by every vehicle model (the passenger car's ``vehicle_forces_core`` and any other body
+layout): a wheelset is a body whose five coordinates follow the layout's per-body order
+(lateral, vertical, roll, spin perturbation as PITCH, yaw) starting at index ``i`` of ``q``.
+For each wheel the rail's state is the irregularity (position and rate V * d/ds) plus the
+rails' own motion under that wheel (flexible or lumped track; zero on rigid track); the wheel's
+contact (contact/wheel.py, eqs 1-14 of Chen, Zhai & Zuo) gives the load on the wheelset, and its
+reaction goes onto the rail (action and reaction, with the moment about the rail's torsion axis).
 """
 
 from __future__ import annotations
@@ -23,15 +23,16 @@ from vtenv.physics.track.flexible import (  # the tracks' convention for loads o
     RAIL_LOAD_VERTICAL,
 )
 from vtenv.physics.vehicle import layout as V
-from vtenv.physics.vehicle.model import (  # per-wheel outputs, as the passenger car's
-    WO_CONTACT_ANGLE,
-    WO_FLANGE_FORCE,
-    WO_LATERAL_FORCE,
-    WO_LONGITUDINAL_FORCE,
-    WO_NORMAL_FORCE,
-    WO_PATCHES,
-    WO_VERTICAL_FORCE,
-)
+
+# --- per-wheel outputs (``wheel_out[w, WO_*]``), w in layout.WHEEL_NAMES order ---------------
+WO_LATERAL_FORCE = 0  # N, rail on wheel, track frame Y (+ left)
+WO_VERTICAL_FORCE = 1  # N, rail on wheel, track frame Z
+WO_LONGITUDINAL_FORCE = 2  # N
+WO_NORMAL_FORCE = 3  # N, sum over patches
+WO_CONTACT_ANGLE = 4  # rad, of the most loaded patch (side-local)
+WO_PATCHES = 5  # number of patches in contact
+WO_FLANGE_FORCE = 6  # N, normal force of the flange-zone patch
+WO_COLUMNS = 7
 
 
 @njit(_nrt=False)
