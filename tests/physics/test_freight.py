@@ -4,6 +4,7 @@ static equilibrium, symmetry, scenario dispatch and input errors."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from pathlib import Path
 
@@ -319,3 +320,30 @@ def test_empty_wagon_hunts_at_78_kmh_and_the_loaded_one_does_not():
     loaded = hunting_trial(load("c62_loaded"), 78.0, contact=contact, perturbation_mm=10.0,
                            duration_s=6.0)  # fmt: skip
     assert loaded.amplitude_mm < 0.5
+
+
+@pytest.mark.slow  # ~40 s on the shared machine (build, 1 s run, four figures)
+def test_vtenv_simulate_runs_the_wagon_with_the_passenger_car_outputs(tmp_path):
+    """``vtenv simulate`` on the paper's C62 scenario (1 s, rigid track): every file and every
+    summary key of the passenger car, the wagon's 59 coordinates named in the time series."""
+    from vtenv.analysis.summary import SUMMARY_KEYS
+    from vtenv.cli import main
+    from vtenv.config.scenario import SCENARIO_DIR
+
+    data = yaml.safe_load((SCENARIO_DIR / "paper_c62_empty_78kmh.yaml").read_text())
+    data.update(duration_s=1.0, track={"model": "rigid", "design": "tangent"})
+    path = tmp_path / "c62.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = tmp_path / "out"
+    assert main(["simulate", str(path), "--out", str(out), "--csv"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert list(summary)[: len(SUMMARY_KEYS)] == list(SUMMARY_KEYS)
+    assert summary["vehicle"] == "c62_empty" and len(summary["wheel_lateral_force_max_kN"]) == 8
+    arrays = np.load(out / "timeseries.npz")
+    assert arrays["q"].shape[1] == F.N_DOF
+    assert tuple(arrays["dof_names"]) == F.DOF_NAMES
+    header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
+    assert "sideframe2R.longitudinal_m" in header and "wheelset1.spin_rad" in header
+    for name in ("wheelset_lateral.png", "wheel_forces.png", "derailment_quotient.png",
+                 "accelerations.png", "run.json", "scenario_resolved.yaml"):  # fmt: skip
+        assert (out / name).is_file()
