@@ -20,6 +20,12 @@ leading wheelset's lateral amplitude and dominant frequency over the last 5 s, a
 test's ~45 kN; figures to results/freight_hunting.json.
 
     python benchmarks/bench_freight.py --hunting [--seeds N] [--duration S]
+
+``--critical-speed`` runs :func:`vtenv.analysis.critical_speed.critical_speed` for both wagons
+(rigid perfect tangent, 40-160 km/h, every wheelset kicked 10 mm -- about the flange clearance --,
+6 s trials, hunting when wheelset 1's amplitude is at least 3 mm and sustained: with dry friction
+a decayed kick can leave a slow sub-millimetre stick-slip drift that the passenger car's 0.2 mm
+threshold would call hunting); figures to results/freight_critical_speed.json.
 """
 
 from __future__ import annotations
@@ -146,17 +152,42 @@ def hunting(seeds: int, duration: float) -> int:
     return 0
 
 
+def critical_speeds() -> int:
+    from vtenv.analysis.critical_speed import critical_speed
+
+    out = {}
+    for name in ("paper_c62_empty_78kmh", "paper_c62_loaded_78kmh"):
+        scenario = load_scenario(name)
+        result = critical_speed(
+            scenario.vehicle_params(), contact=scenario.contact, low_kmh=40.0, high_kmh=160.0,
+            tolerance_kmh=2.0, perturbation_mm=10.0, duration_s=6.0, threshold_mm=3.0,
+            on_trial=lambda t: print(f"  {t.speed_kmh:6.1f} km/h  amplitude "
+                                     f"{t.amplitude_mm:.2f} mm  hunting {t.hunting}", flush=True),
+        )  # fmt: skip
+        print(f"{name}: {result.status}, critical speed {result.critical_speed_kmh} km/h, "
+              f"limit cycle {result.limit_cycle_amplitude_mm} mm at "
+              f"{result.limit_cycle_frequency_hz} Hz", flush=True)  # fmt: skip
+        out[name] = result.to_dict()
+    note = ("critical_speed(perturbation_mm=10, threshold_mm=3, duration_s=6, 40-160 km/h, "
+            "the scenarios' contact), rigid perfect tangent track")  # fmt: skip
+    print(f"wrote {write('freight_critical_speed', {'note': note, 'results': out})}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=2.0)
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--warm", type=float, default=1.5)
     parser.add_argument("--hunting", action="store_true", help="the paper's C62 hunting case")
+    parser.add_argument("--critical-speed", action="store_true", help="both wagons' critical speed")
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--duration", type=float, default=20.0)
     args = parser.parse_args(argv)
     if args.hunting:
         return hunting(args.seeds, args.duration)
+    if args.critical_speed:
+        return critical_speeds()
     rows = [measure(name, track, args.seconds, args.repeats, args.warm) for name, track in CASES]
     print(table(rows, [("case", "case", "s"), ("sim_per_wall", "sim s / wall s", ".2f"),
                        ("us_per_step", "us / step", ".1f"),
