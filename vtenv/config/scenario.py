@@ -176,9 +176,14 @@ class Scenario:
         return self.speed_kmh / 3.6
 
     def vehicle_params(self) -> PassengerCar:
+        """The vehicle: a PassengerCar, or a FreightWagon for a ``type: freight_wagon`` YAML."""
         data = read_yaml(_vehicle_path(self.vehicle, Path(self.base_dir)))
         if self.vehicle_overrides:
             data = _merge(data, self.vehicle_overrides)
+        from vtenv.physics.freight.params import is_freight, wagon_from_dict
+
+        if is_freight(data):
+            return wagon_from_dict(data)
         return vehicle_from_dict(data)
 
     def run_length(self, vehicle: PassengerCar) -> tuple[float, float]:
@@ -295,7 +300,12 @@ def build(scenario: Scenario):
         fade_start = scenario.track.start_m + reach + IRREGULARITY_LEAD_M
         irregularity = IR.fade_in(irregularity, fade_start, IRREGULARITY_FADE_M)
         lead_in = (fade_start, fade_start + IRREGULARITY_FADE_M)
-    sim = Simulation(
+    from vtenv.physics.freight.params import FreightWagon
+
+    simulation = Simulation
+    if isinstance(vehicle, FreightWagon):  # the wagon's own model (vtenv/physics/freight)
+        from vtenv.physics.freight.simulator import FreightSimulation as simulation
+    sim = simulation(
         vehicle,
         scenario.speed,
         design=design,
