@@ -92,3 +92,41 @@ def test_sb3_contrib_algorithms_are_available(tiny_raw):
         "top_quantiles_to_drop_per_net": 2,
     }
     assert experiment_from_mapping(raw).algo == "tqc"
+
+
+class _SpacesOnly:
+    """Just the spaces of YawDamper-v0 with actuators=2 (the constructors need no stepping)."""
+
+    def __new__(cls):
+        import gymnasium as gym
+        import numpy as np
+
+        class Env(gym.Env):
+            observation_space = gym.spaces.Box(-10, 10, (15,), np.float32)
+            action_space = gym.spaces.Box(-1, 1, (2,), np.float32)
+
+            def reset(self, *, seed=None, options=None):
+                return np.zeros(15, np.float32), {}
+
+            def step(self, action):
+                return np.zeros(15, np.float32), 0.0, False, False, {}
+
+        return Env()
+
+
+@pytest.mark.parametrize("path", sorted(EXPERIMENTS_DIR.glob("*.yaml")), ids=lambda p: p.stem)
+def test_builtin_hyperparameters_build_their_algorithm(path):
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from agents.experiment import algorithm_class
+
+    experiment = load_experiment(path)
+    venv = DummyVecEnv([_SpacesOnly])
+    kwargs = experiment.algorithm_kwargs()
+    noise = experiment.action_noise(2)
+    if noise is not None:
+        kwargs["action_noise"] = noise
+    model = algorithm_class(experiment.algo)(
+        experiment.hyperparams.get("policy", "MlpPolicy"), venv, device="cpu", **kwargs
+    )
+    assert model.action_space.shape == (2,)

@@ -1,0 +1,41 @@
+# SAC active yaw dampers on vtenv/YawDamper-v0, same environment as ppo_yaw_damper.yaml (rigid
+# track stated explicitly, 2 antisymmetric actuators, 360-440 km/h, 5 s training episodes,
+# validation and test at 400 km/h for 10 s). Not trained to shipped quality in this repository
+# (the shipped policy is PPO); hyperparameters after the rl-zoo's PyBullet SAC entries, with a
+# smaller network and buffer for this 15-channel observation.
+#
+#     vtenv train configs/experiments/sac_yaw_damper.yaml --out runs/sac_yaw_damper
+description: SAC, 2 antisymmetric actuators, rigid track, 360-440 km/h
+algo: sac
+env_id: vtenv/YawDamper-v0
+seed: 7
+evaluation:
+  seed_start: 50000
+  episodes: 3
+  freq: 10000
+  env_kwargs:
+    speed_range_kmh: null
+    episode_length_s: 10.0
+test_seed_start: 100000
+
+vtenv/YawDamper-v0:
+  n_timesteps: 60000
+  policy: MlpPolicy
+  n_envs: 1
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  env_kwargs:
+    track: rigid
+    actuators: 2
+    speed_range_kmh: [360, 440]
+    episode_length_s: 5.0
+  learning_rate: 7.3e-4
+  buffer_size: 100000
+  batch_size: 256
+  ent_coef: auto
+  gamma: 0.98
+  tau: 0.02
+  train_freq: 8
+  gradient_steps: 8
+  learning_starts: 2000
+  use_sde: true
+  policy_kwargs: "dict(log_std_init=-3, net_arch=[128, 128])"
