@@ -75,7 +75,8 @@ def main(argv=None) -> int:
     run = args.run
     if args.train:
         run = args.out or Path(tempfile.mkdtemp(prefix="vtenv-bench-train-")) / "run"
-        cmd = [sys.executable, "-m", "vtenv.cli", "train", args.experiment, "--out", str(run)]
+        vtenv = Path(sys.executable).parent / "vtenv"
+        cmd = [str(vtenv), "train", args.experiment, "--out", str(run)]
         subprocess.run(cmd, check=True, cwd=ROOT)
     data = report(run, args.passive_y_rms_kn)
     rows = [

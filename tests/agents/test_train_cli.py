@@ -12,7 +12,9 @@ import yaml
 
 import vtenv
 
-VTENV = [sys.executable, "-m", "vtenv.cli"]
+#: The installed console script (what users run); ``python -m vtenv.cli`` would load the CLI
+#: module twice (as __main__ and as vtenv.cli) and so is not the same program.
+VTENV = [str(Path(sys.executable).parent / "vtenv")]
 
 
 @pytest.mark.slow
@@ -41,35 +43,44 @@ def test_train_smoke_run_writes_a_complete_run_directory(tiny_experiment, tmp_pa
     assert "validation at" in done.stderr
 
 
-def test_train_rejects_a_bad_experiment_before_running(tmp_path):
+def test_train_rejects_a_bad_experiment_before_running(tmp_path, capsys):
+    from vtenv.cli import main
+
     bad = tmp_path / "bad.yaml"
     bad.write_text("algo: ppo\nvtenv/YawDamper-v0:\n  n_timesteps: 10\n  env_kwargs: {}\n")
-    done = subprocess.run([*VTENV, "train", str(bad), "--out", str(tmp_path / "run")],
-                          capture_output=True, text=True, timeout=120)  # fmt: skip
-    assert done.returncode == 2
-    assert "env_kwargs.track missing" in done.stderr
+    assert main(["train", str(bad), "--out", str(tmp_path / "run")]) == 2
+    assert "env_kwargs.track missing" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
 
 
-def test_train_rejects_an_unknown_experiment_name(tmp_path):
-    done = subprocess.run([*VTENV, "train", "no_such_experiment"], capture_output=True,
-                          text=True, timeout=120)  # fmt: skip
-    assert done.returncode == 2
-    assert "no_such_experiment" in done.stderr and "ppo_yaw_damper" in done.stderr
+def test_train_rejects_an_unknown_experiment_name(capsys):
+    from vtenv.cli import main
+
+    assert main(["train", "no_such_experiment"]) == 2
+    err = capsys.readouterr().err
+    assert "no_such_experiment" in err and "ppo_yaw_damper" in err
 
 
-def test_evaluate_needs_a_controller(tmp_path):
-    done = subprocess.run([*VTENV, "evaluate", "--episodes", "1"], capture_output=True,
-                          text=True, timeout=120)  # fmt: skip
-    assert done.returncode == 2
-    assert "--baseline" in done.stderr
+def test_evaluate_needs_a_controller(capsys):
+    from vtenv.cli import main
+
+    assert main(["evaluate", "--episodes", "1"]) == 2
+    assert "--baseline" in capsys.readouterr().err
 
 
-def test_evaluate_rejects_an_unknown_baseline(tmp_path):
-    done = subprocess.run([*VTENV, "evaluate", "--baseline", "lqr"], capture_output=True,
-                          text=True, timeout=120)  # fmt: skip
-    assert done.returncode == 2
-    assert "'lqr'" in done.stderr and "skyhook" in done.stderr
+def test_evaluate_rejects_an_unknown_baseline(capsys):
+    from vtenv.cli import main
+
+    assert main(["evaluate", "--baseline", "lqr"]) == 2
+    err = capsys.readouterr().err
+    assert "'lqr'" in err and "skyhook" in err
+
+
+def test_evaluate_rejects_a_directory_without_a_model(tmp_path, capsys):
+    from vtenv.cli import main
+
+    assert main(["evaluate", "--policy", str(tmp_path), "--baseline", "passive"]) == 2
+    assert "model.zip" in capsys.readouterr().err
 
 
 def test_shipped_policy_directory_is_small():
@@ -78,3 +89,19 @@ def test_shipped_policy_directory_is_small():
     files = [p for p in Path(SHIPPED_POLICY).rglob("*") if p.is_file()]
     assert {p.name for p in files} >= {"model.zip", "vecnormalize.pkl", "config.yaml"}
     assert sum(p.stat().st_size for p in files) < 1_000_000
+
+
+def test_speed_sweep_reports_a_critical_speed_per_controller(tmp_path, capsys):
+    from vtenv.cli import main
+
+    out = tmp_path / "sweep.json"
+    code = main(["speed-sweep", "--baseline", "passive", "--speeds", "420", "300",
+                 "--episodes", "1", "--episode-length-s", "0.3", "--json", str(out)])  # fmt: skip
+    assert code == 0
+    data = json.loads(out.read_text())
+    passive = data["controllers"]["passive"]
+    assert passive["speeds_kmh"] == [300.0, 420.0]  # sorted
+    assert len(passive["hunting_share"]) == 2
+    assert "critical_speed_kmh" in passive and "stable_up_to_kmh" in passive
+    assert set(passive["metrics"]["300"]) >= {"lateral_force_rms_kN", "hunting_share"}
+    assert "critical speed" in capsys.readouterr().out
