@@ -224,11 +224,11 @@ def _validation_callback(experiment: Experiment, run_dir: Path, log):
                 self.logger.record(f"eval/{key}", row[key])
             self.logger.dump(self.num_timesteps)
             self.history.append(row)
-            (run_dir / "evaluations.json").write_text(json.dumps(self.history, indent=2) + "\n")
             if row["mean_return"] >= self.best:
                 self.best = row["mean_return"]
                 save_policy(self.model, run_dir / "best", run_dir / "config.yaml")
                 row["best"] = True
+            (run_dir / "evaluations.json").write_text(json.dumps(self.history, indent=2) + "\n")
             log(
                 f"validation at {row['timesteps']} steps: return {row['mean_return']:.1f}, "
                 f"hunting {row['hunting_share']:.2f}, Y rms {row['lateral_force_rms_kN']:.2f} kN, "
