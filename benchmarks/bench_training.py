@@ -34,8 +34,9 @@ from _common import table, write  # noqa: E402
 
 SHIPPED = ROOT / "agents" / "policies" / "ppo_yaw_damper"
 #: Passive on the validation seeds 50000-50002 (10 s, 400 km/h, rigid track): the wheel lateral
-#: force r.m.s. of ``vtenv evaluate --baseline passive --seed-start 50000 --episodes 3``.
-PASSIVE_VALIDATION_Y_RMS_KN = 17.0
+#: force r.m.s. of ``vtenv evaluate --baseline passive --seed-start 50000 --episodes 3`` (17.80 kN;
+#: frame acceleration r.m.s. 7.51 m/s^2, all 3 episodes hunting).
+PASSIVE_VALIDATION_Y_RMS_KN = 17.80
 
 
 def shipped_quality(row: dict, passive_y_rms_kn: float) -> bool:
