@@ -51,3 +51,20 @@ def test_evaluate_json_maps_controllers_to_the_issue_keys(trained_run, tmp_path,
     assert "| controller |" in printed and "hunting share" in printed
     for name in ("comparison.md", "comparison.json", "representative_episode.png"):
         assert (tmp_path / "report" / name).is_file()
+
+
+def test_training_is_reproducible_from_its_seed(trained_run, tmp_path):
+    """The same experiment and seed give the same weights (what the shipped policy relies on)."""
+    import torch
+
+    from agents.experiment import load_experiment
+    from agents.training import train
+
+    again = tmp_path / "again"
+    experiment = load_experiment(trained_run.parent / "tiny.yaml")
+    train(experiment, again, ["test"], progress_bar=False, log=lambda m: None)
+    first = TrainedPolicy(trained_run).model.policy.state_dict()
+    second = TrainedPolicy(again).model.policy.state_dict()
+    assert first.keys() == second.keys()
+    for key in first:
+        assert torch.equal(first[key], second[key]), key
