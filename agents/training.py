@@ -75,12 +75,12 @@ def _versions() -> dict:
     return versions
 
 
-def _git_commit() -> str | None:
+def _git(*args: str) -> str | None:
     import subprocess
 
     try:
         out = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
+            ["git", *args],
             cwd=Path(__file__).resolve().parent,
             capture_output=True,
             text=True,
@@ -88,7 +88,17 @@ def _git_commit() -> str | None:
         )
     except (OSError, subprocess.SubprocessError):
         return None
-    return out.stdout.strip() or None if out.returncode == 0 else None
+    return out.stdout.strip() if out.returncode == 0 else None
+
+
+def _git_commit() -> str | None:
+    return _git("rev-parse", "HEAD") or None
+
+
+def _git_dirty() -> bool | None:
+    """True when the source tree has uncommitted changes (the commit alone is not the code)."""
+    status = _git("status", "--porcelain", "--untracked-files=no")
+    return None if status is None else bool(status)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -312,6 +322,7 @@ def train(
         "n_timesteps": experiment.n_timesteps,
         "versions": _versions(),
         "git_commit": _git_commit(),
+        "git_dirty": _git_dirty(),
         "machine": {"cpus": __import__("os").cpu_count(), "torch_threads": 1},
     }
     (run_dir / "run.json").write_text(json.dumps(info, indent=2) + "\n")
