@@ -643,7 +643,7 @@ class FlexibleTrack:
         """Scratch arrays for the kernels (one set per concurrently used track)."""
         s, n = self.layout.n_sleepers, self.layout.max_modes
         return (np.zeros((12, s)), np.zeros((6, s)), np.zeros((6, n)), np.zeros(n),
-                np.zeros((12, s)))  # fmt: skip
+                np.zeros((12, s)), np.zeros((6, s)))  # fmt: skip
 
     def new_state(self):
         """Zeroed (q, qd, acc, acc_prev): the track at rest in its static equilibrium."""
@@ -759,6 +759,25 @@ class FlexibleTrack:
 
 
 @njit
+def _fold(vec, rows_offset, folded, model):
+    """folded[rows_offset + b6, i] = the modal coordinates of beam b6 of ``vec`` gathered onto
+    the S folded coefficients (mode k contributes to coefficient k mod 2 n_bays, mirrored)."""
+    sin_ks, _, scale, _, _, beams, fold_index, fold_sign = model
+    n_sl = sin_ks.shape[1]
+    for b6 in range(6):
+        beam = b6 % 3
+        c = scale[beam]
+        fo = folded[rows_offset + b6]
+        for i in range(n_sl):
+            fo[i] = 0.0
+        off = beams[b6, 0]
+        for k in range(beams[b6, 1]):
+            i = fold_index[beam, k]
+            if i >= 0:
+                fo[i] += fold_sign[beam, k] * c * vec[off + k]
+
+
+@njit
 def _rail_at_sleepers(vec, rows_offset, rail_at, folded, model):
     """rail_at[rows_offset + b6, j] = displacement field of beam b6 of ``vec`` at sleeper j."""
     sin_ks, _, scale, _, _, beams, fold_index, fold_sign = model
@@ -794,12 +813,15 @@ def track_derivatives(q, qd, loads, wheel_x, out_acc, model, work):
     not applied (keep the segment under the vehicle: :func:`follow_vehicle`). No allocation.
     """
     sin_ks, sin_sk, scale, omega2, tp, beams, fold_index, fold_sign = model
-    rail_at, rail_force, modal_force, sines, folded = work
+    rail_at, rail_force, modal_force, sines, folded, spread = work
     n_sl = sin_ks.shape[1]
     length = tp[TP_LENGTH]
     # --- rail displacement and velocity at every sleeper, 6 beams ------------------------------
-    _rail_at_sleepers(q, 0, rail_at, folded, model)
-    _rail_at_sleepers(qd, 6, rail_at, folded, model)
+    # the folded coefficients of q (rows 0-5) and qd (rows 6-11), then one matrix product with
+    # sin(i pi x_j / L) for all twelve (BLAS: a loop in numba does not vectorise it)
+    _fold(q, 0, folded, model)
+    _fold(qd, 6, folded, model)
+    np.dot(folded, sin_ks, rail_at)
     # --- fasteners, sleepers, ballast ----------------------------------------------------------
     kpv, cpv = tp[TP_PAD_KV], tp[TP_PAD_CV]
     kph, cph = tp[TP_PAD_KH], tp[TP_PAD_CH]
@@ -859,23 +881,13 @@ def track_derivatives(q, qd, loads, wheel_x, out_acc, model, work):
         out_acc[i_ys + j] = f_ys / ms
         out_acc[i_ps + j] = m_ps / js
     # --- modal forces: fasteners, then wheel loads ---------------------------------------------
-    # folded[b6, i] = sum_j sin(i pi x_j / L) f_j, then spread back onto the modes
-    for b6 in range(6):
-        fo = folded[b6]
-        for i in range(n_sl):
-            fo[i] = 0.0
-    for j in range(n_sl):
-        row = sin_sk[j]
-        for b6 in range(6):
-            fj = rail_force[b6, j]
-            fo = folded[b6]
-            for i in range(n_sl):
-                fo[i] += row[i] * fj
+    # spread[b6, i] = sum_j f_j sin(i pi x_j / L) (one matrix product), then onto the modes
+    np.dot(rail_force, sin_sk, spread)
     for b6 in range(6):
         beam = b6 % 3
         c = scale[beam]
         mf = modal_force[b6]
-        fo = folded[b6]
+        fo = spread[b6]
         for k in range(beams[b6, 1]):
             i = fold_index[beam, k]
             mf[k] = fold_sign[beam, k] * c * fo[i] if i >= 0 else 0.0
