@@ -29,15 +29,35 @@ DATA = Path(__file__).resolve().parent / "data" / "reference_rollouts.npz"
 CASES = {
     "flexible": ({"episode_length_s": 0.25}, 11, 25, None),
     "lumped_two_actuators_noise_delay": (
-        {"track": "lumped", "episode_length_s": 0.2, "actuators": 2,
-         "observation_noise": 0.02, "observation_delay_steps": (0, 2)},
-        12, 30, None),  # fmt: skip  (30 steps: crosses truncation, then a reset)
+        {
+            "track": "lumped",
+            "episode_length_s": 0.2,
+            "actuators": 2,
+            "observation_noise": 0.02,
+            "observation_delay_steps": (0, 2),
+        },
+        12,
+        30,
+        None,
+    ),  # fmt: skip  (30 steps: crosses truncation, then a reset)
     "rigid_full_state_active": (
-        {"track": "rigid", "episode_length_s": 0.25, "mode": "active", "full_state": True,
-         "actuator_rate_limit_n_s": 2.0e5},
-        13, 25, None),  # fmt: skip
-    "lumped_diverges_mid_step": ({"track": "lumped", "episode_length_s": 0.25}, 14, 5,
-                                 (0.095, 1.0)),  # fmt: skip
+        {
+            "track": "rigid",
+            "episode_length_s": 0.25,
+            "mode": "active",
+            "full_state": True,
+            "actuator_rate_limit_n_s": 2.0e5,
+        },
+        13,
+        25,
+        None,
+    ),  # fmt: skip
+    "lumped_diverges_mid_step": (
+        {"track": "lumped", "episode_length_s": 0.25},
+        14,
+        5,
+        (0.095, 1.0),
+    ),  # fmt: skip
 }
 SCALAR_INFO = ("time_s", "position_m", "speed_kmh", "yq_max", "yq_abs_max", "dq_q_max",
                "sum_y_max_n", "lateral_force_max_n", "lateral_force_rms_n", "hunting",

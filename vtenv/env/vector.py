@@ -3,9 +3,10 @@
 :class:`YawDamperBatch` holds B :class:`~vtenv.env.yaw_damper.YawDamperEnv` (each with its own
 actuators, sensors, monitors and seeding) whose simulations are joined in one
 :class:`~vtenv.physics.batch.SimulationBatch`. A control step runs each environment's own step
-phases (``_begin_step``, ``_actuate``, ``_sample``, ``_end_step``) around one batched physics
-call per actuator update for all cars (:func:`~vtenv.physics.solver.integrate_batch`, the
-single environment's step kernels), so car b's observations, rewards and infos are exactly
+phases (``_begin_step``, ``_updates_done``, ``_end_step``) around one batched call for all cars
+(:func:`~vtenv.physics.solver.control_step_batch`: per car the single environment's
+:func:`~vtenv.physics.solver.control_step_core` -- actuator law, physics steps and per-update
+samples), so car b's observations, rewards and infos are exactly
 those of a single environment with the same seed and actions (bit for bit; the tests hold
 this). No second copy of the physics, the reward or the monitors.
 
@@ -34,7 +35,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from vtenv.env.yaw_damper import YawDamperEnv
+from vtenv.env.yaw_damper import _FRAME_LATERAL, _WHEELSET_LATERAL, YawDamperEnv
 from vtenv.physics.batch import SimulationBatch
 
 
@@ -87,6 +88,22 @@ class YawDamperBatch:
         self.batch = SimulationBatch([env.sim for env in self.envs])
         self.updates_per_step = first.updates_per_step
         self.physics_per_update = first.physics_per_update
+        # the actuators' state and command and the monitors' sample buffers, stacked along the
+        # batch axis; each environment's own arrays become views of its row (written in place)
+        self._stacked = {}
+        for owner, name in ((lambda e: e.actuators, "force"), (lambda e: e, "_command"),
+                            (lambda e: e, "_fy"), (lambda e: e, "_fz"), (lambda e: e, "_facc"),
+                            (lambda e: e, "_wsy"), (lambda e: e, "_force")):  # fmt: skip
+            stacked = np.ascontiguousarray(np.stack([getattr(owner(e), name) for e in self.envs]))
+            for env, row in zip(self.envs, stacked, strict=True):
+                setattr(owner(env), name, row)
+            self._stacked[name] = stacked
+        act = first.actuators
+        self._actuators = (self._stacked["force"], self._stacked["_command"], act.decay,
+                           act.max_change, act.force_limit)  # fmt: skip
+        self._samples = (_FRAME_LATERAL, _WHEELSET_LATERAL, self._stacked["_fy"],
+                         self._stacked["_fz"], self._stacked["_facc"], self._stacked["_wsy"],
+                         self._stacked["_force"])  # fmt: skip
 
     def reset(self, index: int, seed: int | None = None, options: dict | None = None):
         """Reset sub-environment ``index``: (observation, info) as ``YawDamperEnv.reset``."""
@@ -107,21 +124,11 @@ class YawDamperBatch:
                 raise type(error)(f"sub-environment {i}: {error}") from None
         running = np.zeros(self.num_envs, dtype=np.bool_)
         running[indices] = True
-        for k in range(self.updates_per_step):
-            if not running.any():
-                break
-            for i, env in zip(indices, envs, strict=True):
-                if running[i]:
-                    env._actuate()
-            errors = self.batch.advance(self.physics_per_update, running)
-            for i, env in zip(indices, envs, strict=True):
-                if not running[i]:
-                    continue
-                if errors[i] is not None:
-                    env._diverged(errors[i])
-                    running[i] = False
-                else:
-                    env._sample(k)
+        errors = self.batch.control_step(self.updates_per_step, self.physics_per_update, running,
+                                         self._actuators, self._samples)  # fmt: skip
+        updates = self.batch.updates
+        for i, env in zip(indices, envs, strict=True):
+            env._updates_done(updates[i], errors[i])
         return [env._end_step() for env in envs]
 
     def close(self) -> None:

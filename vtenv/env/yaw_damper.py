@@ -6,8 +6,11 @@ monitors (:mod:`~vtenv.env.monitors`), reward terms and rendering. Every option 
 :class:`~vtenv.env.config.EnvConfig`; ``vtenv/env/README.md`` has the tables.
 
 One control step (1 / ``control_rate_hz``) is ``actuator_update_hz / control_rate_hz`` actuator
-updates, each holding the actuator force over its physics steps (one jitted call per update);
-the monitors read the wheel forces and frame accelerations after every update.
+updates, each holding the actuator force over its physics steps; the monitors read the wheel
+forces and frame accelerations after every update. The whole step -- actuator law, physics and
+per-update samples -- is one jitted call (:func:`~vtenv.physics.solver.control_step`, the
+batched environment's :func:`~vtenv.physics.solver.control_step_batch` runs the same code per
+car); Python then runs the monitors, the observation and the reward once per control step.
 
 Reward (``info["reward_terms"]``, each term already weighted; the reward is their sum), with
 means over the step's actuator updates (samples), Q0 the static wheel load:
@@ -41,6 +44,7 @@ from vtenv.env.monitors import HuntingMonitor, SafetyMonitor
 from vtenv.env.sensors import OBS_BOUND, SensorModel
 from vtenv.metrics.hunting import HUNTING_THRESHOLD
 from vtenv.physics.simulator import Simulation, SimulationDiverged
+from vtenv.physics.solver import STATUS_DIVERGED, control_step
 from vtenv.physics.track import irregularity as IR
 from vtenv.physics.vehicle import layout as V
 from vtenv.physics.vehicle import model as M
@@ -51,8 +55,9 @@ FRAME_ACC_SCALE = HUNTING_THRESHOLD  # m/s^2
 #: Irregularity generated this far behind the rear and ahead of the front wheelset (m).
 IRREGULARITY_MARGIN_M = 10.0
 
-_FRAME_LATERAL = np.array([V.dof(V.FRAME_1, V.LATERAL), V.dof(V.FRAME_2, V.LATERAL)])
-_WHEELSET_LATERAL = np.array([V.dof(w, V.LATERAL) for w in V.WHEELSETS])
+_FRAME_LATERAL = np.array([V.dof(V.FRAME_1, V.LATERAL), V.dof(V.FRAME_2, V.LATERAL)],
+                          dtype=np.int64)  # fmt: skip
+_WHEELSET_LATERAL = np.array([V.dof(w, V.LATERAL) for w in V.WHEELSETS], dtype=np.int64)
 
 
 def _is_integer(x: float) -> bool:
@@ -176,7 +181,9 @@ class YawDamperEnv(gym.Env):
         self._facc = np.zeros((n, 2))
         self._wsy = np.zeros((n, V.N_WHEELSETS))
         self._force = np.zeros((n, V.N_YAW_DAMPERS))
+        self._command = np.zeros(V.N_YAW_DAMPERS)  # N, written in place (batch views)
         self._weights = cfg.reward_weights
+        self._yq_limit = cfg.yq_limit
 
         # --- track extent of an episode ------------------------------------------------------
         g = vehicle.geometry
@@ -310,43 +317,38 @@ class YawDamperEnv(gym.Env):
 
     def step(self, action):
         self._begin_step(action)
-        for k in range(self.updates_per_step):
-            self._actuate()
-            try:
-                self.sim.advance(self.physics_per_update)
-            except SimulationDiverged as error:
-                self._diverged(error)
-                break
-            self._sample(k)
+        sim, act = self.sim, self.actuators
+        status, updates = control_step(
+            self.updates_per_step, self.physics_per_update, sim.dt, sim.steps, sim.start,
+            sim.speed, sim.q, sim.qd, sim.acc_prev, sim.damper_state, sim.damper_rate_prev,
+            sim.active_force, self._passive, sim._model, sim.force, sim.acc, sim.damper_rate,
+            sim.damper_force, sim.wheel_out, sim.creep_state, sim._relax, sim._work,
+            sim._track_tuple(), act.force, self._command, act.decay, act.max_change,
+            act.force_limit, _FRAME_LATERAL, _WHEELSET_LATERAL, self._fy, self._fz, self._facc,
+            self._wsy, self._force, sim._info,
+        )  # fmt: skip
+        sim.advanced(updates * self.physics_per_update)  # the completed updates' steps count
+        self._updates_done(updates, sim.divergence(sim._info) if status == STATUS_DIVERGED
+                           else None)  # fmt: skip
         return self._end_step()
 
     # One control step in phases, so that the batched environment (vtenv/env/vector.py) runs
-    # exactly this code around its one physics call per actuator update for all vehicles.
+    # exactly this code around its one batched call (control_step_batch) for all vehicles.
     def _begin_step(self, action) -> None:
-        """Check the action and set the step's actuator command."""
+        """Check the action and set the step's actuator command (in place)."""
         if self._done:
             raise RuntimeError("step() called on a finished episode: call reset() first")
         a, self._action_clipped = self._check_action(action)
-        self._command = self._action_map @ a * self.force_limit
+        np.multiply(self._action_map @ a, self.force_limit, out=self._command)
         self._cause, self._message, self._samples = None, None, 0
 
-    def _actuate(self) -> None:
-        """One actuator update: the force held over the next physics_per_update steps."""
-        force = self.actuators.update(self._command)
-        self.sim.active_force[:] = force
-
-    def _diverged(self, error: SimulationDiverged) -> None:
-        self._cause, self._message = "diverged", str(error)
-
-    def _sample(self, k: int) -> None:
-        """Record the monitors' inputs after actuator update ``k``."""
-        sim = self.sim
-        self._fy[k] = sim.wheel_out[:, M.WO_LATERAL_FORCE]
-        self._fz[k] = sim.wheel_out[:, M.WO_VERTICAL_FORCE]
-        self._facc[k] = sim.acc[_FRAME_LATERAL]
-        self._wsy[k] = sim.q[_WHEELSET_LATERAL]
-        self._force[k] = self.actuators.force
-        self._samples = k + 1
+    def _updates_done(self, updates: int, error: SimulationDiverged | None) -> None:
+        """Take a control-step kernel's result: ``updates`` completed actuator updates (their
+        samples in rows 0..updates-1, the simulation's step count already advanced) and its
+        divergence ``error`` (or None)."""
+        self._samples = int(updates)
+        if error is not None:
+            self._cause, self._message = "diverged", str(error)
 
     def _end_step(self):
         """Monitors, observation, reward and info of the step (the return of ``step``)."""

@@ -21,7 +21,12 @@ from __future__ import annotations
 import numpy as np
 
 from vtenv.physics.simulator import Simulation, SimulationDiverged
-from vtenv.physics.solver import STATUS_DIVERGED, TRACK_KINDS, integrate_batch
+from vtenv.physics.solver import (
+    STATUS_DIVERGED,
+    TRACK_KINDS,
+    control_step_batch,
+    integrate_batch,
+)
 
 #: The state arrays of a Simulation that the batch stacks (each written in place by the
 #: simulation's methods, so views stay valid).
@@ -94,6 +99,8 @@ class SimulationBatch:
         self.status = np.zeros(self.size, dtype=np.int64)
         self.info = np.zeros((self.size, 3))
         self._step_counter = np.zeros(self.size, dtype=np.int64)
+        self._start = np.zeros(self.size)
+        self.updates = np.zeros(self.size, dtype=np.int64)
         self._s0 = np.zeros(self.size)
         self._speed = np.zeros(self.size)
         self._irr_s0 = np.zeros(self.size)
@@ -119,16 +126,20 @@ class SimulationBatch:
             self._irr_ds[b] = sim._model[8]
             self._irr_tables[b] = table
 
+    def _running(self, running) -> np.ndarray:
+        running = np.ones(self.size, dtype=np.bool_) if running is None else running
+        running = np.ascontiguousarray(running, dtype=np.bool_)
+        if running.shape != (self.size,):
+            raise ValueError(f"running: shape {running.shape}, expected ({self.size},)")
+        return running
+
     def advance(self, n_steps: int, running=None) -> list[SimulationDiverged | None]:
         """Advance every vehicle with ``running[b]`` (default all) by ``n_steps`` steps.
 
         Returns, per vehicle, None or the :class:`SimulationDiverged` a single simulation's
         ``advance`` would have raised (that vehicle's step count is then not advanced).
         """
-        running = np.ones(self.size, dtype=np.bool_) if running is None else running
-        running = np.ascontiguousarray(running, dtype=np.bool_)
-        if running.shape != (self.size,):
-            raise ValueError(f"running: shape {running.shape}, expected ({self.size},)")
+        running = self._running(running)
         self._sync_irregularity()
         for b, sim in enumerate(self.sims):
             self._step_counter[b] = sim.steps
@@ -153,4 +164,46 @@ class SimulationBatch:
                 errors[b] = sim.divergence(self.info[b])
             else:
                 sim.advanced(n_steps)
+        return errors
+
+    def control_step(self, n_updates: int, steps_per_update: int, running, actuators,
+                     samples) -> list[SimulationDiverged | None]:  # fmt: skip
+        """One environment control step of every vehicle with ``running[b]``, in one call.
+
+        :func:`~vtenv.physics.solver.control_step_batch`: ``n_updates`` actuator updates of
+        ``steps_per_update`` steps each. ``actuators`` = (force (B, 4), command (B, 4), decay,
+        max change per update (N), force limit (N)): the actuators' state, advanced in place, and
+        law; ``samples`` = (frame dof indices, wheelset dof indices, fy (B, n, 8), fz (B, n, 8),
+        frame acc (B, n, 2), wheelset lateral (B, n, 4), actuator force (B, n, 4)), filled per
+        update. Afterwards ``self.updates[b]`` is the number of vehicle b's completed updates (each
+        vehicle's step count advanced by them); returns per vehicle None or the
+        :class:`SimulationDiverged` of its divergence.
+        """
+        running = self._running(running)
+        self._sync_irregularity()
+        for b, sim in enumerate(self.sims):
+            self._step_counter[b] = sim.steps
+            self._start[b] = sim.start
+            self._speed[b] = sim.speed
+        force, command, decay, max_change, force_limit = actuators
+        flex_model, flex_shift, flex_work = self._flex
+        control_step_batch(
+            n_updates, steps_per_update, self.dt, running, self._step_counter, self._start,
+            self._speed, self.q, self.qd, self.acc_prev, self.damper_state,
+            self.damper_rate_prev, self.active_force, self._passive, self._shared_model,
+            self._irr_s0, self._irr_ds, self.irregularity, self.force, self.acc,
+            self.damper_rate, self.damper_force, self.wheel_out, self.creep_state, self._relax,
+            self._work, self._track_kind, self.track_q, self.track_qd, self.track_acc,
+            self.track_acc_prev, self.rail_motion, self.rail_loads, self._wheel_x, flex_model,
+            flex_shift, flex_work, self.segment, self._lumped_model, force, command, decay,
+            max_change, force_limit, *samples, self.status, self.updates, self.info,
+        )  # fmt: skip
+        errors: list[SimulationDiverged | None] = [None] * self.size
+        for b, sim in enumerate(self.sims):
+            if not running[b]:
+                continue
+            if self.updates[b]:
+                sim.advanced(int(self.updates[b]) * steps_per_update)
+            if self.status[b] == STATUS_DIVERGED:
+                errors[b] = sim.divergence(self.info[b])
         return errors

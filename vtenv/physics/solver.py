@@ -20,7 +20,12 @@ from vtenv.physics.contact.geometry import SCAN_WORK_SIZE
 from vtenv.physics.track import flexible as FT
 from vtenv.physics.track import lumped as LT
 from vtenv.physics.vehicle import layout as V
-from vtenv.physics.vehicle.model import BODY_X, vehicle_forces_core
+from vtenv.physics.vehicle.model import (
+    BODY_X,
+    WO_LATERAL_FORCE,
+    WO_VERTICAL_FORCE,
+    vehicle_forces_core,
+)
 
 ZHAI_PSI = 0.5
 ZHAI_PHI = 0.5
@@ -306,4 +311,136 @@ def integrate_batch(
             if code != STATUS_OK:
                 status[b] = code
                 break
+    return status
+
+
+@njit
+def _actuator_update(actuator_force, command, decay, max_change, force_limit, active_force):
+    """One actuator update (vtenv/env/actuator.py): first-order lag exactly integrated over the
+    update, F* = u + (F - u) exp(-h / tau); rate limit |F* - F| <= R h; saturation |F| <= F_max.
+    The same floating-point operations, in the same order, as ``Actuators.update`` (numpy's
+    ``clip(x, lo, hi)`` is ``min(max(x, lo), hi)``); the force is then held on the dampers."""
+    for j in range(actuator_force.shape[0]):
+        f = actuator_force[j]
+        u = command[j]
+        target = u + (f - u) * decay
+        change = min(max(target - f, -max_change), max_change)
+        f = min(max(f + change, -force_limit), force_limit)
+        actuator_force[j] = f
+        active_force[j] = f
+
+
+@njit
+def control_step_core(n_updates, steps_per_update, dt, step_counter, start, speed, q, qd,
+                      acc_prev, damper_state, damper_rate_prev, active_force, passive_dampers,
+                      model, force, acc, damper_rate, damper_force, wheel_out, creep_state,
+                      relax, work, track, scan, actuator_force, command, decay, max_change,
+                      force_limit, frame_lateral, wheelset_lateral, sample_fy, sample_fz,
+                      sample_facc, sample_wsy, sample_force, info):  # fmt: skip
+    """One control step of one vehicle: ``n_updates`` actuator updates, each holding its force
+    over ``steps_per_update`` Zhai steps, with the monitors' samples after every update.
+
+    Exactly the operations of the environment's former per-update Python loop
+    (``Actuators.update``, ``Simulation.advance(steps_per_update)``, the sampling): update k
+    starts at track position ``start + speed * (steps * dt)`` as ``Simulation.advanced`` sets it,
+    its steps are :func:`step_derivatives` then :func:`step_update`, and row k of the samples
+    gets the wheels' lateral and vertical forces (``wheel_out`` of the update's last step), the
+    frames' lateral accelerations (``acc[frame_lateral]``), the wheelsets' lateral displacements
+    (``q[wheelset_lateral]``) and the actuator forces. ``actuator_force`` (the actuators' state)
+    is advanced in place and copied to ``active_force``.
+
+    Returns (status, updates completed): on divergence in update k, (STATUS_DIVERGED, k) with
+    ``info`` as in :func:`integrate`; the steps of updates 0..k-1 count, the diverged update's
+    do not (as a raising ``Simulation.advance``).
+    """
+    for k in range(n_updates):
+        _actuator_update(actuator_force, command, decay, max_change, force_limit, active_force)
+        steps = step_counter + k * steps_per_update
+        s0 = start + speed * (steps * dt)  # Simulation.advanced: position = start + speed t
+        for n in range(steps_per_update):
+            step = steps + n
+            s = s0 + speed * n * dt
+            step_derivatives(s, speed, q, qd, damper_state, active_force, passive_dampers,
+                             model, force, acc, damper_rate, damper_force, wheel_out,
+                             creep_state, relax, work, track, scan)  # fmt: skip
+            status = step_update(step, s, dt, speed, q, qd, acc_prev, acc, damper_state,
+                                 damper_rate_prev, damper_rate, track, info)  # fmt: skip
+            if status != STATUS_OK:
+                return status, k
+        for w in range(wheel_out.shape[0]):
+            sample_fy[k, w] = wheel_out[w, WO_LATERAL_FORCE]
+            sample_fz[k, w] = wheel_out[w, WO_VERTICAL_FORCE]
+        for i in range(frame_lateral.shape[0]):
+            sample_facc[k, i] = acc[frame_lateral[i]]
+        for i in range(wheelset_lateral.shape[0]):
+            sample_wsy[k, i] = q[wheelset_lateral[i]]
+        for j in range(actuator_force.shape[0]):
+            sample_force[k, j] = actuator_force[j]
+    return STATUS_OK, n_updates
+
+
+@njit
+def control_step(n_updates, steps_per_update, dt, step_counter, start, speed, q, qd, acc_prev,
+                 damper_state, damper_rate_prev, active_force, passive_dampers, model, force,
+                 acc, damper_rate, damper_force, wheel_out, creep_state, relax, work, track,
+                 actuator_force, command, decay, max_change, force_limit, frame_lateral,
+                 wheelset_lateral, sample_fy, sample_fz, sample_facc, sample_wsy, sample_force,
+                 info):  # fmt: skip
+    """:func:`control_step_core` for one simulation (arguments as :func:`integrate`'s): one
+    environment control step in one call. Returns (status, updates completed)."""
+    scan = np.empty(SCAN_WORK_SIZE)
+    return control_step_core(
+        n_updates, steps_per_update, dt, step_counter, start, speed, q, qd, acc_prev,
+        damper_state, damper_rate_prev, active_force, passive_dampers, model, force, acc,
+        damper_rate, damper_force, wheel_out, creep_state, relax, work, track, scan,
+        actuator_force, command, decay, max_change, force_limit, frame_lateral,
+        wheelset_lateral, sample_fy, sample_fz, sample_facc, sample_wsy, sample_force, info,
+    )  # fmt: skip
+
+
+@njit
+def control_step_batch(n_updates, steps_per_update, dt, running, step_counter, start, speed, q,
+                       qd, acc_prev, damper_state, damper_rate_prev, active_force,
+                       passive_dampers, shared_model, irr_s0, irr_ds, irregularity, force, acc,
+                       damper_rate, damper_force, wheel_out, creep_state, relax, work,
+                       track_kind, track_q, track_qd, track_acc, track_acc_prev, rail_motion,
+                       rail_loads, wheel_x, flex_model, flex_shift, flex_work, segment,
+                       lumped_model, actuator_force, command, decay, max_change, force_limit,
+                       frame_lateral, wheelset_lateral, sample_fy, sample_fz, sample_facc,
+                       sample_wsy, sample_force, status, updates, info):  # fmt: skip
+    """:func:`control_step_core` for every vehicle ``b`` with ``running[b]``, in one call.
+
+    Arrays stacked along a leading batch axis as in :func:`integrate_batch` (``start``: (B,)
+    track position at step 0; the actuator arrays (B, 4); the samples (B, n_updates, ...));
+    ``decay``, ``max_change`` and ``force_limit`` are shared (the same actuators on every car).
+    Vehicle b gets exactly the operations of a single :func:`control_step`, so it is
+    bit-identical to a lone environment. Fills ``status[b]`` and ``updates[b]`` (updates
+    completed; ``info[b]`` on divergence); a diverging vehicle stops, the others run on.
+    """
+    (bodies, elements, damper_velocities, damper_forces, design_s0, design_ds, design, wheel,
+     wheel_meta, rail, rail_meta, contact_params, k_log_ratio, k_nu, k_values, k_slopes,
+     mass) = shared_model  # fmt: skip
+    scan = np.empty(SCAN_WORK_SIZE)
+    for b in range(q.shape[0]):
+        status[b] = STATUS_OK
+        updates[b] = 0
+        if not running[b]:
+            continue
+        model = (bodies, elements, damper_velocities, damper_forces, design_s0, design_ds,
+                 design, irr_s0[b], irr_ds[b], irregularity[b], wheel, wheel_meta, rail,
+                 rail_meta, contact_params, k_log_ratio, k_nu, k_values, k_slopes,
+                 mass)  # fmt: skip
+        track = (track_kind, track_q[b], track_qd[b], track_acc[b], track_acc_prev[b],
+                 rail_motion[b], rail_loads[b], wheel_x[b], flex_model, flex_shift, flex_work,
+                 segment[b], lumped_model)  # fmt: skip
+        code, done = control_step_core(
+            n_updates, steps_per_update, dt, step_counter[b], start[b], speed[b], q[b], qd[b],
+            acc_prev[b], damper_state[b], damper_rate_prev[b], active_force[b],
+            passive_dampers, model, force[b], acc[b], damper_rate[b], damper_force[b],
+            wheel_out[b], creep_state[b], relax, work, track, scan, actuator_force[b],
+            command[b], decay, max_change, force_limit, frame_lateral, wheelset_lateral,
+            sample_fy[b], sample_fz[b], sample_facc[b], sample_wsy[b], sample_force[b], info[b],
+        )  # fmt: skip
+        status[b] = code
+        updates[b] = done
     return status
