@@ -140,3 +140,126 @@ def test_safety_monitor_windows():
     fz[:, 3] = 0.05 * q0
     causes = [monitor.update(np.zeros((10, 8)), fz)[0] for _ in range(2)]
     assert causes == [None, "wheel_lift_off"]
+
+
+# --- the jitted monitor loops against the numpy definitions they replaced (bit for bit) --------
+def _safety_numpy(monitor, fy, fz):
+    """The former numpy SafetyMonitor.update (metrics.safety functions, _runs), state in place."""
+    from vtenv.env.monitors import WHEEL_SIDE
+    from vtenv.metrics.safety import axle_unloading_ratio, derailment_quotient, wheel_rail_forces
+
+    y, q = wheel_rail_forces(fy, fz, WHEEL_SIDE)
+    yq = np.nan_to_num(derailment_quotient(y, q), nan=0.0)
+    cause = None
+    monitor.climb, climbed = _runs(yq > monitor.flange_climb_yq, monitor.climb,
+                                   monitor.climb_window)  # fmt: skip
+    monitor.over, over = _runs(yq > monitor.yq_limit, monitor.over, monitor.window)
+    monitor.light, light = _runs(q < monitor.lift_off_load, monitor.light, monitor.window)
+    for name, hit in (("flange_climb", climbed), ("derailment_quotient", over),
+                      ("wheel_lift_off", light)):  # fmt: skip
+        if hit is not None and (cause is None or hit < cause[1]):
+            cause = (name, hit)
+    left, right = axle_unloading_ratio(q[:, 0::2], q[:, 1::2])
+    dq = np.nan_to_num(np.concatenate([left, right], axis=1), nan=1.0)
+    sum_y = -(fy[:, 0::2] + fy[:, 1::2])
+    stats = {
+        "yq_max": float(yq.max()),
+        "yq_abs_max": float(np.abs(yq).max()),
+        "dq_q_max": float(dq.max()),
+        "sum_y_max_n": float(np.abs(sum_y).max()),
+        "lateral_force_max_n": float(np.abs(fy).max()),
+        "lateral_force_rms_n": float(np.sqrt(np.mean(fy * fy))),
+        "vertical_force_min_n": float(q.min()),
+    }
+    return (None if cause is None else cause[0]), stats
+
+
+def test_safety_monitor_is_bit_identical_to_its_numpy_definition():
+    import copy
+
+    q0 = 60e3
+    rng = np.random.default_rng(7)
+    fast = SafetyMonitor(q0, 0.8, 1.2, 0.005, 0.1, 2.0, 1e-3)
+    fast.reset(150.0)  # windows of 14 (2 m) and 5 (climb) samples: runs cross chunks
+    ref = copy.deepcopy(fast)
+    causes = set()
+    for chunk in range(300):
+        n = int(rng.integers(1, 11))
+        fz = q0 * rng.uniform(0.7, 1.3, (n, 8))
+        fy = q0 * rng.uniform(-0.5, 0.5, (n, 8))
+        phase = chunk % 60
+        if 10 <= phase < 16:  # wheel 1L climbing: Y/Q 1.25 .. 1.4
+            fy[:, 0] = -fz[:, 0] * rng.uniform(1.25, 1.4, n)
+        if 50 <= phase < 58:  # wheel 1R pressed outwards: Y/Q 0.85 .. 1.1
+            fy[:, 1] = fz[:, 1] * rng.uniform(0.85, 1.1, n)
+        if 30 <= phase < 40:  # wheel 2R lifting: below 10 % and below the 1 kN Y/Q floor
+            fz[:, 3] = rng.choice([0.05 * q0, 500.0, 0.0], n)
+        if phase == 45:  # an unloaded axle (mean Q <= 0: the unloading ratio's NaN rule)
+            fz[:, 4:6] = 0.0
+        got = fast.update(fy, fz)
+        want = _safety_numpy(ref, fy, fz)
+        assert got[0] == want[0] and got[1] == want[1], chunk
+        assert all(type(v) is float for v in got[1].values())
+        for name in ("climb", "over", "light"):
+            assert np.array_equal(getattr(fast, name), getattr(ref, name)), (chunk, name)
+        causes.add(got[0])
+    assert causes == {None, "flange_climb", "derailment_quotient", "wheel_lift_off"}
+
+
+def _hunting_numpy(monitor, acc):
+    """The former numpy/scipy HuntingMonitor.update (sosfilt with carried state), in place."""
+
+    def previous_sign(sign, carried):
+        prev = np.empty_like(sign)
+        prev[0] = carried
+        prev[1:] = sign[:-1]
+        if np.any(prev == 0.0):
+            last = carried
+            for i in range(prev.size):
+                if prev[i] == 0.0:
+                    prev[i] = last
+                last = prev[i] if sign[i] == 0.0 else sign[i]
+        return prev
+
+    filtered, monitor.zi = sps.sosfilt(monitor.sos, acc.T, axis=-1, zi=monitor.zi)
+    for f in range(2):
+        x = filtered[f]
+        sign = np.sign(x)
+        changes = np.flatnonzero((sign != 0.0) & (sign != previous_sign(sign, monitor.sign[f])))
+        start = 0
+        for c in changes:
+            if monitor.sign[f] != 0.0 or c > 0:
+                monitor.peak[f] = max(monitor.peak[f], float(np.abs(x[start:c]).max(initial=0.0)))
+                if monitor.sign[f] != 0.0:
+                    big = monitor.peak[f] >= HUNTING_THRESHOLD
+                    monitor.run[f] = monitor.run[f] + 1 if big else 0
+            monitor.peak[f] = 0.0
+            monitor.sign[f] = sign[c]
+            start = c
+        monitor.peak[f] = max(monitor.peak[f], float(np.abs(x[start:]).max(initial=0.0)))
+    monitor.recent.append(float(np.abs(filtered).max()))
+    return bool(np.any(monitor.run >= HUNTING_MIN_CONSECUTIVE_PEAKS)), max(monitor.recent)
+
+
+def test_hunting_monitor_is_bit_identical_to_sosfilt_and_its_numpy_definition():
+    import copy
+
+    fs = 1000.0
+    rng = np.random.default_rng(8)
+    t = np.arange(8000) / fs
+    growing = np.minimum(t / 3.0, 1.0) * 14.0
+    acc = np.stack([growing * np.sin(2 * np.pi * 6 * t), 3 * np.sin(2 * np.pi * 4 * t)], axis=1)
+    acc += rng.normal(0.0, 1.0, acc.shape)
+    acc[2000:2050] = 0.0  # exact zeros (held signs)
+    fast = HuntingMonitor(fs, 10, 1.0)
+    ref = copy.deepcopy(fast)
+    k, flags = 0, []
+    while k < t.size:
+        n = int(rng.integers(1, 11))
+        got, want = fast.update(acc[k : k + n]), _hunting_numpy(ref, acc[k : k + n])
+        assert got == want, k
+        assert np.array_equal(fast.zi, ref.zi) and np.array_equal(fast.peak, ref.peak), k
+        assert np.array_equal(fast.sign, ref.sign) and np.array_equal(fast.run, ref.run), k
+        flags.append(got[0])
+        k += n
+    assert flags[-1] and not flags[0]
