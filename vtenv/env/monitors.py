@@ -177,8 +177,6 @@ class SafetyMonitor:
 
     def update(self, fy: np.ndarray, fz: np.ndarray) -> tuple[str | None, dict]:
         """Samples (n, 8) of the rail-on-wheel forces (track frame, N): (cause or None, stats)."""
-        fy = np.ascontiguousarray(fy, dtype=np.float64)
-        fz = np.ascontiguousarray(fz, dtype=np.float64)
         hit = self._first_hit
         safety_scan(fy, fz, fy.shape[0], WHEEL_SIDE, DEFAULT_MIN_VERTICAL_FORCE,
                     self.flange_climb_yq, self.yq_limit, self.lift_off_load, self.climb_window,
@@ -196,7 +194,7 @@ class SafetyMonitor:
             "sum_y_max_n": sum_y_max,
             "lateral_force_max_n": fy_abs_max,
             # numpy's pairwise mean, not a loop: the same rounding as before
-            "lateral_force_rms_n": float(np.sqrt(np.mean(fy * fy))),
+            "lateral_force_rms_n": math.sqrt(np.add.reduce(fy * fy, axis=None) / fy.size),
             "vertical_force_min_n": q_low,
         }
         return (None if cause is None else CAUSES[cause]), stats
@@ -260,7 +258,6 @@ class HuntingMonitor:
 
     def update(self, acc: np.ndarray) -> tuple[bool, float]:
         """Samples (n, 2) of the frames' lateral acceleration: (hunting flag, indicator)."""
-        acc = np.ascontiguousarray(acc, dtype=np.float64)
         largest = hunting_scan(self.sos, acc, self.zi, self.sign, self.peak, self.run,
                                HUNTING_THRESHOLD)  # fmt: skip
         self.recent.append(largest)

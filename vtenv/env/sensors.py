@@ -41,6 +41,13 @@ from vtenv.physics.vehicle import model as M
 #: Bound of every observation entry after scaling by its nominal range.
 OBS_BOUND = 10.0
 
+# state indices read by SensorModel.measure (computed once, not per step)
+_FRAME_1_LATERAL = V.dof(V.FRAME_1, V.LATERAL)
+_FRAME_2_LATERAL = V.dof(V.FRAME_2, V.LATERAL)
+_FRAME_YAWS = np.array([V.dof(V.FRAME_1, V.YAW), V.dof(V.FRAME_2, V.YAW)])
+_CARBODY_LATERAL = V.dof(V.CARBODY, V.LATERAL)
+_CARBODY_YAW = V.dof(V.CARBODY, V.YAW)
+
 
 @dataclass(frozen=True)
 class Channel:
@@ -162,15 +169,15 @@ class SensorModel:
             return np.concatenate([sim.q - self.equilibrium, sim.qd, actuator_force])
         out = np.empty(len(self.channels))
         acc, qd = sim.acc, sim.qd
-        out[0] = acc[V.dof(V.FRAME_1, V.LATERAL)]
-        out[1] = acc[V.dof(V.FRAME_2, V.LATERAL)]
-        yaw_rate = qd[[V.dof(V.FRAME_1, V.YAW), V.dof(V.FRAME_2, V.YAW)]]
+        out[0] = acc[_FRAME_1_LATERAL]
+        out[1] = acc[_FRAME_2_LATERAL]
+        yaw_rate = qd[_FRAME_YAWS]
         if self._curved:
             kappa, _ = self._curvature(sim.position + self.body_x[self._frames])
             yaw_rate = yaw_rate + sim.speed * kappa
         out[2:4] = yaw_rate
-        ay = acc[V.dof(V.CARBODY, V.LATERAL)]
-        ayaw = acc[V.dof(V.CARBODY, V.YAW)]
+        ay = acc[_CARBODY_LATERAL]
+        ayaw = acc[_CARBODY_YAW]
         lc = self.half_bogie_distance
         out[4] = ay + lc * ayaw
         out[5] = ay - lc * ayaw

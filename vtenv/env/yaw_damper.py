@@ -60,6 +60,12 @@ _FRAME_LATERAL = np.array([V.dof(V.FRAME_1, V.LATERAL), V.dof(V.FRAME_2, V.LATER
 _WHEELSET_LATERAL = np.array([V.dof(w, V.LATERAL) for w in V.WHEELSETS], dtype=np.int64)
 
 
+def _mean(x: np.ndarray) -> float:
+    """``float(np.mean(x))`` without its Python wrapper: numpy's (pairwise) sum over all
+    entries divided by the count, the same operations and so the same value."""
+    return float(np.add.reduce(x, axis=None) / x.size)
+
+
 def _is_integer(x: float) -> bool:
     return abs(x - round(x)) < 1e-6 and round(x) >= 1
 
@@ -166,6 +172,7 @@ class YawDamperEnv(gym.Env):
                 self._noise[self.observation_index[name]] = value
         else:
             self._noise[:] = noise
+        self._noisy = bool(np.any(self._noise > 0.0))
         delay = cfg.observation_delay_steps
         self._delay_range = delay if isinstance(delay, tuple) else (delay, delay)
 
@@ -284,7 +291,7 @@ class YawDamperEnv(gym.Env):
 
     def _measure(self) -> tuple[np.ndarray, int]:
         raw = self.sensors.measure(self.sim, self.actuators.force) / self.observation_nominal
-        if np.any(self._noise > 0.0):
+        if self._noisy:
             raw = raw + self._noise * self._sensor_rng.standard_normal(raw.size)
         clipped = int(np.count_nonzero(np.abs(raw) > OBS_BOUND))
         return np.clip(raw, -OBS_BOUND, OBS_BOUND).astype(np.float32), clipped
@@ -305,9 +312,8 @@ class YawDamperEnv(gym.Env):
                 f"action shape {a.shape}: expected {self.action_space.shape} "
                 f"({', '.join(self.action_names)})"
             )
-        bad = np.flatnonzero(~np.isfinite(a))
-        if bad.size:
-            i = int(bad[0])
+        if not np.isfinite(a).all():
+            i = int(np.flatnonzero(~np.isfinite(a))[0])
             raise ValueError(
                 f"action[{i}] ({self.action_names[i]}) = {a[i]}: expected a finite number in "
                 "[-1, 1]"
@@ -407,11 +413,11 @@ class YawDamperEnv(gym.Env):
         w = self._weights
         if n:
             q0 = self.static_wheel_load
-            lateral = float(np.mean((self._fy[:n] / q0) ** 2))
-            frame = float(np.mean((self._facc[:n] / FRAME_ACC_SCALE) ** 2))
-            wheelset = float(np.mean((self._wsy[:n] / WHEELSET_LATERAL_SCALE) ** 2))
-            effort = float(np.mean((self._force[:n] / self.force_limit) ** 2))
-            margin = (stats["yq_max"] / self.config.yq_limit - 0.5) / 0.5
+            lateral = _mean((self._fy[:n] / q0) ** 2)
+            frame = _mean((self._facc[:n] / FRAME_ACC_SCALE) ** 2)
+            wheelset = _mean((self._wsy[:n] / WHEELSET_LATERAL_SCALE) ** 2)
+            effort = _mean((self._force[:n] / self.force_limit) ** 2)
+            margin = (stats["yq_max"] / self._yq_limit - 0.5) / 0.5
             safety = min(4.0, max(0.0, margin)) ** 2
         else:
             lateral = frame = wheelset = effort = safety = 0.0
