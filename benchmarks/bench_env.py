@@ -9,9 +9,10 @@ action), from ``reset(seed=0)`` and ``--warm`` untimed steps, best of ``--repeat
   rigid track (reference);
 * physics only on the flexible track: the same run through ``Simulation.advance`` in 0.2 s
   chunks, no environment around it (``x physics`` = env time / physics-only time: the share
-  of the environment's own Python -- actuators, sensors, monitors, reward);
+  of the environment's own work around the physics -- actuators, sensors, monitors, reward;
+  a control step is one jitted call, :func:`vtenv.physics.solver.control_step`);
 * batched (``gymnasium.make_vec``: :class:`vtenv.env.vector.YawDamperVectorEnv`, one jitted
-  call per actuator update for all cars) with 1, 8 and 64 cars on the flexible track, timed
+  call per control step for all cars, :func:`vtenv.physics.solver.control_step_batch`) with 1, 8 and 64 cars on the flexible track, timed
   over about ``--vehicle-steps`` car-steps; per-vehicle throughput = cars x steps / wall time.
 
 Targets (issue 5, one core): >= 100 steps/s flexible, >= 1000 lumped, batched per vehicle no
