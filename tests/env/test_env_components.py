@@ -263,3 +263,20 @@ def test_hunting_monitor_is_bit_identical_to_sosfilt_and_its_numpy_definition():
         flags.append(got[0])
         k += n
     assert flags[-1] and not flags[0]
+
+
+def test_jitted_actuator_update_is_bit_identical_to_the_actuator_model():
+    from vtenv.physics.solver import _actuator_update
+
+    h = 1e-3
+    rng = np.random.default_rng(9)
+    for bandwidth, rate in ((8.0, 500e3), (1e3, 2e5), (0.5, 1e12)):  # lag, rate limit, slow
+        model = Actuators(4, 15e3, bandwidth, rate, h)
+        force, held = np.zeros(4), np.zeros(4)
+        for _ in range(200):
+            command = rng.uniform(-20e3, 20e3, 4)  # beyond the limit: the saturation acts
+            _actuator_update(force, command, model.decay, model.max_change, model.force_limit,
+                             held)  # fmt: skip
+            model.update(command)
+            assert np.array_equal(force, model.force) and np.array_equal(held, force)
+        assert np.abs(force).max() <= 15e3
