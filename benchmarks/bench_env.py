@@ -12,8 +12,9 @@ action), from ``reset(seed=0)`` and ``--warm`` untimed steps, best of ``--repeat
   of the environment's own work around the physics -- actuators, sensors, monitors, reward;
   a control step is one jitted call, :func:`vtenv.physics.solver.control_step`);
 * batched (``gymnasium.make_vec``: :class:`vtenv.env.vector.YawDamperVectorEnv`, one jitted
-  call per control step for all cars, :func:`vtenv.physics.solver.control_step_batch`) with 1, 8 and 64 cars on the flexible track, timed
-  over about ``--vehicle-steps`` car-steps; per-vehicle throughput = cars x steps / wall time.
+  call per control step for all cars, :func:`vtenv.physics.solver.control_step_batch`) with
+  1, 8 and 64 cars on the flexible track, timed over about ``--vehicle-steps`` car-steps;
+  per-vehicle throughput = cars x steps / wall time.
 
 Targets (issue 5, one core): >= 100 steps/s flexible, >= 1000 lumped, batched per vehicle no
 worse than single. Rates are car-steps per second of this process's CPU time
