@@ -779,20 +779,13 @@ def _fold(vec, rows_offset, folded, model):
 
 @njit
 def _rail_at_sleepers(vec, rows_offset, rail_at, folded, model):
-    """rail_at[rows_offset + b6, j] = displacement field of beam b6 of ``vec`` at sleeper j."""
-    sin_ks, _, scale, _, _, beams, fold_index, fold_sign = model
+    """rail_at[rows_offset + b6, j] = displacement field of beam b6 of ``vec`` at sleeper j
+    (one vector; :func:`track_derivatives` does q and qd together as a matrix product)."""
+    sin_ks = model[0]
     n_sl = sin_ks.shape[1]
+    _fold(vec, rows_offset, folded, model)
     for b6 in range(6):
-        beam = b6 % 3
-        c = scale[beam]
         fo = folded[rows_offset + b6]
-        for i in range(n_sl):
-            fo[i] = 0.0
-        off = beams[b6, 0]
-        for k in range(beams[b6, 1]):
-            i = fold_index[beam, k]
-            if i >= 0:
-                fo[i] += fold_sign[beam, k] * c * vec[off + k]
         out = rail_at[rows_offset + b6]
         for j in range(n_sl):
             out[j] = 0.0
