@@ -115,6 +115,20 @@ def _placeholder_tracks():
     return FT.FlexibleTrack(params), LT.LumpedTrack(LT.LumpedTrackParams(eye, eye, eye, "-"))
 
 
+def design_arrays(design: TrackDesign | DesignArrays | None) -> DesignArrays:
+    """The design as kernel arrays; None is tangent track (a zero-curvature design of any
+    length)."""
+    if design is None:
+        return DesignArrays(s0=-1.0e6, step=2.0e6, s=np.array([-1.0e6, 1.0e6]),
+                            curvature=np.zeros(2), cant_angle=np.zeros(2),
+                            dcurvature=np.zeros(2), dcant_angle=np.zeros(2),
+                            superelevation=np.zeros(2), heading=np.zeros(2),
+                            x=np.array([-1.0e6, 1.0e6]), y=np.zeros(2))  # fmt: skip
+    if isinstance(design, TrackDesign):
+        return design.to_arrays()
+    return design
+
+
 class Simulation:
     """A vehicle running at constant speed on a rigid track with design geometry and irregularity.
 
@@ -164,43 +178,15 @@ class Simulation:
                                          float(vehicle.back_to_back), float(r0))  # fmt: skip
         self.contact_params = self.contact.params(r0)
         self.tables: VehicleTables = build(vehicle, self.pair, self.contact_params)
-        if design is None:  # tangent track: a zero-curvature design of any length
-            arrays = DesignArrays(s0=-1.0e6, step=2.0e6, s=np.array([-1.0e6, 1.0e6]),
-                                  curvature=np.zeros(2), cant_angle=np.zeros(2),
-                                  dcurvature=np.zeros(2), dcant_angle=np.zeros(2),
-                                  superelevation=np.zeros(2), heading=np.zeros(2),
-                                  x=np.array([-1.0e6, 1.0e6]), y=np.zeros(2))  # fmt: skip
-        elif isinstance(design, TrackDesign):
-            arrays = design.to_arrays()
-        else:
-            arrays = design
-        self.design = arrays
+        self.design = design_arrays(design)
+        arrays = self.design
         self._design_table = np.ascontiguousarray(_design_table(arrays))
         self.set_irregularity(irregularity)
         self._work = (np.zeros(M.TRACK_COLUMNS), np.zeros(CL.WS_STATE_SIZE),
                       np.zeros(CL.RS_STATE_SIZE), np.zeros((CL.MAX_PATCHES, CL.PATCH_SIZE)),
                       np.zeros(CL.LOAD_SIZE), np.zeros(IR.IRR_SIZE),
                       np.zeros((V.N_BODIES, M.TRACK_COLUMNS)))  # fmt: skip
-        flex_dummy, lumped_dummy = _placeholder_tracks()
-        self._flexible = flexible_track(track_spec) if track == "flexible" else None
-        self._lumped = lumped_track(track_spec) if track == "lumped" else None
-        self._flex_arrays = self._flexible or flex_dummy
-        self._lumped_arrays = self._lumped or lumped_dummy
-        self.rail_motion = np.zeros((V.N_WHEELS, CL.RS_STATE_SIZE))
-        self.rail_loads = np.zeros((V.N_WHEELS, FT.RAIL_LOAD_SIZE))
-        # creep relaxation (contact/wheel.py): each wheel's creep forces carried over a step,
-        # the step and the mobilities bounding its stability floor
-        self.creep_state = np.zeros((V.N_WHEELS, CL.MAX_PATCHES, CL.CREEP_STATE_SIZE))
-        rail_mobility = (
-            (self._flexible or self._lumped).head_mobility()
-            if track != "rigid"
-            else (0.0, 0.0, 0.0)
-        )
-        self._relax = np.array(
-            [self.dt, *rail_mobility, 1.0 / self.tables.bodies[V.WHEELSET_1, M.BODY_MASS]]
-        )
-        self._steady = self._relax.copy()
-        self._steady[CL.RELAX_DT] = 0.0
+        self._set_up_coupling(self.tables.bodies[V.WHEELSET_1, M.BODY_MASS])
         self._wheel_x = np.zeros(V.N_WHEELS)
         self.passive_yaw_dampers = bool(passive_yaw_dampers and vehicle.yaw_damper is not None)
         self.force = np.zeros(V.N_DOF)
@@ -212,6 +198,29 @@ class Simulation:
         self._info = np.zeros(3)
         self.start = float(start)
         self.reset()
+
+    def _set_up_coupling(self, wheelset_mass: float) -> None:
+        """The track model's kernel arrays (``self.track``, ``self.track_spec``), the rails'
+        motion and loads under the eight wheels, and the creep relaxation's state and
+        parameters (contact/wheel.py): each wheel's creep forces carried over a step, the step
+        and the mobilities bounding its stability floor. Shared by every vehicle model."""
+        flex_dummy, lumped_dummy = _placeholder_tracks()
+        track, spec = self.track, self.track_spec
+        self._flexible = flexible_track(spec) if track == "flexible" else None
+        self._lumped = lumped_track(spec) if track == "lumped" else None
+        self._flex_arrays = self._flexible or flex_dummy
+        self._lumped_arrays = self._lumped or lumped_dummy
+        self.rail_motion = np.zeros((V.N_WHEELS, CL.RS_STATE_SIZE))
+        self.rail_loads = np.zeros((V.N_WHEELS, FT.RAIL_LOAD_SIZE))
+        self.creep_state = np.zeros((V.N_WHEELS, CL.MAX_PATCHES, CL.CREEP_STATE_SIZE))
+        rail_mobility = (
+            (self._flexible or self._lumped).head_mobility()
+            if track != "rigid"
+            else (0.0, 0.0, 0.0)
+        )
+        self._relax = np.array([self.dt, *rail_mobility, 1.0 / wheelset_mass])
+        self._steady = self._relax.copy()
+        self._steady[CL.RELAX_DT] = 0.0
 
     def set_irregularity(self, irregularity: IR.Irregularity | None) -> None:
         """Use another irregularity realisation (None: perfect track) from now on."""

@@ -30,9 +30,7 @@ from vtenv.physics.simulator import (
     Simulation,
     SimulationDiverged,
     _design_table,
-    _placeholder_tracks,
-    flexible_track,
-    lumped_track,
+    design_arrays,
     mounted_pair,
 )
 from vtenv.physics.solver import STATUS_DIVERGED, TRACK_KINDS
@@ -91,41 +89,14 @@ class FreightSimulation(Simulation):
                                          float(vehicle.back_to_back), float(r0))  # fmt: skip
         self.contact_params = self.contact.params(r0)
         self.tables: FreightTables = build(vehicle, self.pair, self.contact_params)
-        if design is None:
-            arrays = DesignArrays(s0=-1.0e6, step=2.0e6, s=np.array([-1.0e6, 1.0e6]),
-                                  curvature=np.zeros(2), cant_angle=np.zeros(2),
-                                  dcurvature=np.zeros(2), dcant_angle=np.zeros(2),
-                                  superelevation=np.zeros(2), heading=np.zeros(2),
-                                  x=np.array([-1.0e6, 1.0e6]), y=np.zeros(2))  # fmt: skip
-        elif isinstance(design, TrackDesign):
-            arrays = design.to_arrays()
-        else:
-            arrays = design
-        self.design = arrays
-        self._design_table = np.ascontiguousarray(_design_table(arrays))
+        self.design = design_arrays(design)
+        self._design_table = np.ascontiguousarray(_design_table(self.design))
         self.set_irregularity(irregularity)
         self._work = (np.zeros(TRACK_COLUMNS), np.zeros(CL.WS_STATE_SIZE),
                       np.zeros(CL.RS_STATE_SIZE), np.zeros((CL.MAX_PATCHES, CL.PATCH_SIZE)),
                       np.zeros(CL.LOAD_SIZE), np.zeros(IR.IRR_SIZE),
                       np.zeros((F.N_BODIES, TRACK_COLUMNS)))  # fmt: skip
-        flex_dummy, lumped_dummy = _placeholder_tracks()
-        self._flexible = flexible_track(track_spec) if track == "flexible" else None
-        self._lumped = lumped_track(track_spec) if track == "lumped" else None
-        self._flex_arrays = self._flexible or flex_dummy
-        self._lumped_arrays = self._lumped or lumped_dummy
-        self.rail_motion = np.zeros((F.N_WHEELS, CL.RS_STATE_SIZE))
-        self.rail_loads = np.zeros((F.N_WHEELS, FT.RAIL_LOAD_SIZE))
-        self.creep_state = np.zeros((F.N_WHEELS, CL.MAX_PATCHES, CL.CREEP_STATE_SIZE))
-        rail_mobility = (
-            (self._flexible or self._lumped).head_mobility()
-            if track != "rigid"
-            else (0.0, 0.0, 0.0)
-        )
-        self._relax = np.array(
-            [self.dt, *rail_mobility, 1.0 / self.tables.bodies[F.WHEELSET_1, M.BODY_MASS]]
-        )
-        self._steady = self._relax.copy()
-        self._steady[CL.RELAX_DT] = 0.0
+        self._set_up_coupling(self.tables.bodies[F.WHEELSET_1, M.BODY_MASS])
         self._wheel_x = np.zeros(F.N_WHEELS)
         self.passive_yaw_dampers = False
         self.force = np.zeros(F.N_DOF)
