@@ -61,8 +61,8 @@ def _creep_forces(model_code, xi_x, xi_y, xi_sp, a, b, normal_force, mu, shear_m
     c11, c22, c23, c33 = kalker_coefficients(
         a, b, poisson, kalker_log_ratio, kalker_nu, kalker_values, kalker_slopes
     )
-    f22 = shear_modulus * a * b * c22
     if model_code == CREEP_FASTSIM:
+        f22 = shear_modulus * a * b * c22
         fx, fy, mz = _fastsim(
             xi_x, xi_y, xi_sp, a, b, normal_force, mu, shear_modulus, c11, c22, c23, nx, ny
         )
