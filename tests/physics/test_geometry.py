@@ -28,11 +28,19 @@ def cone():
     return mount("cone:0.05", "UIC60", "1/40", nominal_radius=0.46)
 
 
+def deepest(patches: np.ndarray) -> int:
+    """Row of the patch with the smallest gap among those the search filled."""
+    gaps = np.where(patches[:, L.IN_SEARCH] > 0.5, patches[:, L.GAP], np.inf)
+    return int(np.argmin(gaps))
+
+
 def test_centred_wheelset_just_touches_both_rails(s1002):
     for side in (LEFT, RIGHT):
         patch = s1002.patches(side)
-        assert patch[L.PATCH_TREAD, L.IN_SEARCH] == 1.0
-        assert abs(patch[L.PATCH_TREAD, L.GAP]) < 1e-12  # the paper's dZ_0 removed
+        k = deepest(patch)
+        assert patch[k, L.IN_SEARCH] == 1.0
+        assert abs(patch[k, L.GAP]) < 1e-12  # the paper's dZ_0 removed
+        assert patch[k, L.WATER_LEVEL] == 0.0
 
 
 def test_cone_with_roll_held_has_exact_rolling_radius_difference(cone):
@@ -83,38 +91,42 @@ def test_s1002_equivalent_conicity_in_published_range(s1002):
 
 
 def test_two_point_contact_at_flange_not_near_centre():
-    """Two-point contact: separate tread and flange minima of the gap at large lateral shift.
+    """Two-point contact: separate tread and flange regions of penetration at large shift.
 
-    On S1002/UIC60 at 1:20 the search finds both from y ~ 6.3 mm: the flange patch (~70 deg)
-    touching while the tread patch (~8 deg) is a genuine second minimum about 0.8 mm off, and
-    both carry load once the wheel is pressed onto the rail by that much. On 1:40 the pair
-    never separates into two minima (test_s1002_flange_contact_is_continuous)."""
+    On S1002/UIC60 at 1:20, at y ~ 6.4 mm the flange (~70 deg) touches while the tread is a
+    genuine second minimum about 0.9 mm off: with the wheelset pressed 0.95 mm onto the rail
+    beyond its rigid contact, the flange patch and a tread patch (< 15 deg) both penetrate. (The
+    throat between them is then below the rail too: one region, whose depth above the throat
+    the two patches share.) Never near the centre. On 1:40 the
+    pair never separates into two minima (test_s1002_flange_contact_is_continuous)."""
     pair = mount("S1002", "UIC60", "1/20")
     guess = (0.0, 0.0)
-    found = []
+    onset = None
     for y in np.arange(0.0, 0.0080, 0.0001):
         state = rigid_contact(pair, float(y), initial=guess)
         guess = (state.vertical, state.roll)
-        if np.all(state.left[:, L.IN_SEARCH] > 0.5):
-            found.append(state)
-    assert found, "expected two minima (tread and flange) at large lateral shift"
-    assert min(state.lateral for state in found) > 0.005
-    state = found[0]
-    patches = state.left
-    assert patches[L.PATCH_FLANGE, L.CONTACT_ANGLE] > math.radians(60)
-    assert patches[L.PATCH_TREAD, L.CONTACT_ANGLE] < math.radians(15)
-    assert patches[L.PATCH_FLANGE, L.GAP] < patches[L.PATCH_TREAD, L.GAP] < 1.5e-3
-    pressed = pair.patches(
-        LEFT, state.lateral, state.vertical - patches[L.PATCH_TREAD, L.GAP] - 5e-5, state.roll
-    )
-    assert np.all(pressed[:, L.GAP] < 0.0)
+        pressed = pair.patches(LEFT, state.lateral, state.vertical - 0.95e-3, state.roll)
+        touching = (pressed[:, L.IN_SEARCH] > 0.5) & (pressed[:, L.GAP] < 0.0)
+        loaded = pressed[touching]
+        angles = np.degrees(loaded[:, L.CONTACT_ANGLE])
+        if np.any(angles > 60.0) and np.any(angles < 15.0):
+            onset = float(y)
+            flange = loaded[np.argmax(angles)]
+            tread = loaded[np.argmin(angles)]
+            assert flange[L.FLANGE_ZONE] == 1.0 and tread[L.FLANGE_ZONE] == 0.0
+            # one region: its depth above the saddle is shared, both counting from below zero
+            assert flange[L.WATER_LEVEL] < 0.0 and tread[L.WATER_LEVEL] < 0.0
+            assert flange[L.GAP] < tread[L.GAP] < 0.0
+            break
+    assert onset is not None, "expected loaded tread and flange patches at large shift"
+    assert onset > 0.005
 
 
 def test_no_flange_zone_minimum_near_centre(s1002):
     for y in np.linspace(-0.003, 0.003, 13):
         state = rigid_contact(s1002, float(y))
         for patches in (state.left, state.right):
-            assert patches[L.PATCH_FLANGE, L.IN_SEARCH] == 0.0
+            assert not np.any((patches[:, L.IN_SEARCH] > 0.5) & (patches[:, L.FLANGE_ZONE] > 0.5))
 
 
 def test_s1002_flange_contact_is_continuous(s1002):
@@ -226,7 +238,8 @@ def test_rail_roll_equals_the_wheel_rotated_back_about_the_rail_axis(s1002, side
     moved_y = axis_y + c * cy - s * cz
     moved_z = axis_z + s * cy + c * cz
     turned = s1002.patches(side, moved_y, moved_z - s1002.nominal_radius, -phi)
-    k = L.PATCH_TREAD
+    k = deepest(twisted)
+    assert deepest(turned) == k
     assert twisted[k, L.GAP] == pytest.approx(turned[k, L.GAP], abs=1e-10)
     assert twisted[k, L.WHEEL_LATERAL] == pytest.approx(turned[k, L.WHEEL_LATERAL], abs=1e-7)
     assert twisted[k, L.RAIL_LATERAL] == pytest.approx(turned[k, L.RAIL_LATERAL], abs=1e-7)

@@ -297,7 +297,11 @@ def test_creep_relaxation_lags_by_tau_a_over_v(s1002):
     ws[L.WS_LATERAL_RATE] = 0.04  # xi_y ~ 1e-3: unsaturated
     steady_state = np.zeros((L.MAX_PATCHES, L.CREEP_STATE_SIZE))
     steady = primary(_contact_with_state(s1002, ws, params, steady_state, np.zeros(L.RELAX_SIZE)))
-    k = int(np.argmax(steady_state[:, L.CREEP_STATE_FY] != 0.0))
+    # the slot that follows the primary patch: the one at its wheel lateral
+    k = int(
+        np.argmin(np.abs(steady_state[:, L.CREEP_STATE_WHEEL_LATERAL] - steady[L.WHEEL_LATERAL]))
+    )
+    assert steady_state[k, L.CREEP_STATE_ACTIVE] == 1.0
     assert steady_state[k, L.CREEP_STATE_FY] == steady[L.CREEP_FORCE_Y] != 0.0
     relax = np.zeros(L.RELAX_SIZE)
     relax[L.RELAX_DT] = steady[L.SEMI_AXIS_A] / SPEED

@@ -351,7 +351,27 @@ class Simulation:
         ws[CL.WS_VERTICAL] = self.tables.static_vertical + offset
         patch = self.pair.contact(1.0, self.speed, ws, left, self.contact_params)[0]
         k = int(np.argmax(patch[:, CL.NORMAL_FORCE]))
-        return offset, float(patch[k, CL.ROLLING_RADIUS])
+        radius = float(patch[k, CL.ROLLING_RADIUS])
+        loaded = patch[:, CL.NORMAL_FORCE] > 0.0
+        if loaded.sum() > 1 and np.ptp(patch[loaded, CL.ROLLING_RADIUS]) > 0.0:
+            # Patches at different radii (two minima of a conformal tread) cannot all roll
+            # without creep: the wheelset spins where their longitudinal creep forces cancel.
+            r0 = self.vehicle.geometry.wheel_radius
+
+            def longitudinal(spin):
+                state = ws.copy()
+                state[CL.WS_SPIN_RATE] = spin
+                fl = self.pair.contact(1.0, self.speed, state, left, self.contact_params)[1]
+                fr = self.pair.contact(-1.0, self.speed, state, right, self.contact_params)[1]
+                return fl[CL.LOAD_FX] + fr[CL.LOAD_FX]
+
+            radii = patch[loaded, CL.ROLLING_RADIUS]
+            spins = [self.speed * (1.0 / r - 1.0 / r0) for r in (radii.min(), radii.max())]
+            lo, hi = min(spins), max(spins)
+            if longitudinal(lo) * longitudinal(hi) < 0.0:
+                spin = brentq(longitudinal, lo, hi, xtol=1e-12)
+                radius = self.speed / (self.speed / r0 + spin)
+        return offset, radius
 
     def _store(self, name: str, value: np.ndarray) -> None:
         """Set a state array, in place once it exists: a SimulationBatch (physics/batch.py)

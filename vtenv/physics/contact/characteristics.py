@@ -58,10 +58,13 @@ class ContactState:
         return patches[_touching(patches)[0]]
 
     def two_point(self, side: float, tolerance: float = 1.0e-6) -> bool:
-        """True when both zones of the side are within ``tolerance`` of touching (m)."""
+        """True when a tread and a flange patch of the side are both within ``tolerance`` of
+        touching (m): two-point contact in the usual (tread + flange) sense; two tread minima
+        touching together is the moment of a contact-point jump, not two-point contact."""
         patches = self.left if side == LEFT else self.right
-        in_search = patches[:, L.IN_SEARCH] > 0.5
-        return bool(np.all(in_search) and np.all(patches[:, L.GAP] < tolerance))
+        touching = (patches[:, L.IN_SEARCH] > 0.5) & (patches[:, L.GAP] < tolerance)
+        on_flange = patches[:, L.FLANGE_ZONE] > 0.5
+        return bool(np.any(touching & on_flange) and np.any(touching & ~on_flange))
 
 
 def rigid_contact(

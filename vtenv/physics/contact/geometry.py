@@ -10,20 +10,33 @@ the minimum is the minimum vertical gap dZ(t) of the paper. The two sides are se
 independently, with no roll iteration: roll and vertical displacement are degrees of freedom of
 the wheelset, and a positive gap simply means the wheel is off the rail.
 
-The search is a coarse scan of the whole reachable trace line followed by a local refinement of
-the best candidates. A purely local search from the previous contact point would miss the
-contact-point jumps of real profile pairs (S1002 on UIC60 has one within a few tenths of a
-millimetre of the centred position). The tread and the flange zones keep separate minima, which
-is how two-point contact (tread + flange) is found.
+The search finds every local minimum of the gap along the trace line that penetrates the rail
+(or comes within REPORT_BAND of it), on the wheel's 0.1 mm grid, and refines each to the vertex
+of its parabola. A coarse scan (1 mm) gives the gap at every tenth section; between two scanned
+sections the gap cannot dip by more than M H^2 / 8, nor turn (have a minimum) unless the two
+gaps differ by less than M H^2, where H is their distance and M bounds the gap's second
+derivative there (from the profiles' tabulated bounds, row PROFILE_SECOND_DERIVATIVE_BOUND).
+Every interval that could hold a penetrating minimum is bisected with the same two tests until
+it is one grid step long, so no penetration is lost however narrow (a flange flank's patch is a
+few tenths of a millimetre wide) and wherever it is (at the rail's edge, or between what used to
+be the tread and flange zones): the minima found are exactly those of the gap on every grid
+section, as a brute-force scan gives them (tests/physics/test_contact_search.py). A purely local
+search from the previous contact point would miss the contact-point jumps of real profile pairs
+(S1002 on UIC60 has one within a few tenths of a millimetre of the centred position).
 
-The coarse scan is the hot loop of the whole vehicle model (every wheel, every step), so it runs
-in two passes over a small work array: the trace-line points of all sections, from per-call
-coefficients (:func:`_scan_coefficients`), in a branch-free loop that LLVM vectorises (SIMD
-square roots), then the rail lookups (an indexed gather, scalar) with the local minima as they
-come. The coarse gaps equal those of the one-section-at-a-time formulation to rounding; the
-refinement and the patch use that formulation itself, so the results are unchanged bit for bit.
-The vehicle's kernels call :func:`wheel_rail_geometry_trig` (cos and sin of roll and yaw given,
-a work array, compiled without NRT); :func:`wheel_rail_geometry` is the entry for any caller.
+Each minimum in a region of penetration of its own has the paper's penetration (minus its gap).
+Minima that share a region (a conformal tread, the S1002/UIC60 jump, a throat below the rail)
+share its depth above their saddle in proportion to their depths below it (:func:`_share_depths`):
+two-point contact (tread + flange, separate regions) is then the paper's, and the wheel's total
+normal force stays continuous when a region splits in two, two merge, a minimum appears on a
+region's flank, or two minima exchange which is deepest. Up to MAX_PATCHES minima are kept, the
+most penetrating first.
+
+The coarse scan runs in two passes over a small work array: the trace-line points of all
+sections, from per-call coefficients (:func:`_scan_coefficients`), in a branch-free loop that
+LLVM vectorises (SIMD square roots), then the rail lookups (an indexed gather, scalar). The
+vehicle's kernels call :func:`wheel_rail_geometry_trig` (cos and sin of roll and yaw given, a
+work array, compiled without NRT); :func:`wheel_rail_geometry` is the entry for any caller.
 
 Frames and slot names: :mod:`vtenv.physics.contact.layout`.
 """
@@ -37,18 +50,34 @@ import numpy as np
 from vtenv._jit import njit
 from vtenv.physics.contact import layout as L
 
-# A candidate is refined when its coarse gap is within this of the best one in its zone: two
-# minima closer than the coarse scan can separate (the S1002/UIC60 jump) are both refined.
-_REFINE_BAND = 5.0e-6  # m
 _COARSE_STRIDE = 10  # wheel grid samples per coarse step (1 mm on the default 0.1 mm grid)
 _NO_CONTACT = 1.0e3  # m, gap reported where the wheel section is beyond the rail's lateral extent
+#: m: minima of the gap up to this far above the rail (no force) are reported as patches too, so
+#: that a contact about to start, or a second point of two-point contact, is seen.
+REPORT_BAND = 1.0e-5
+# The bound of the gap's second derivative along the trace line (_curvature_bound): a safety
+# factor on the profiles' own second derivatives, and the fraction of their magnitudes allowed
+# for what the bound's approximation leaves out. The property test
+# (tests/physics/test_contact_search.py) checks over 1e5 random and recorded hunting states that
+# no penetrating minimum is missed with them.
+_BOUND_SAFETY = 1.25
+_CROSS_FRACTION = 0.1
+# m: an interval with one end beyond the rail's edge is searched when its other end is within
+# this of the level (the gap can fall towards the rail edge at any slope).
+_EDGE_MARGIN = 1.0e-3
 
 #: Coarse sections a scan work array of SCAN_WORK_SIZE holds: 256 mm of trace line on the default
-#: grid, three times the width of a rail head.
+#: grid, three times the width of a rail head (a wider scan takes a longer stride).
 SCAN_SECTIONS = 256
-_SCAN_ROWS = 2  # per section: rail-profile index and height of its point in the rail frame
+_SCAN_ROWS = 2  # per section: rail-profile index and gap of its point in the rail frame
+_FINE_CHUNK = 16  # sections of an interval's fine scan evaluated together
+_STORE_ENTRIES = 16  # minima kept per call: sample, gap, saddle on the left (then water level),
+_STORE_FIELDS = 6  # refined gap, refined u, depth
+_FINE_BASE = _SCAN_ROWS * SCAN_SECTIONS
+_STACK_BASE = _FINE_BASE + _SCAN_ROWS * _FINE_CHUNK  # the depth sharing's stack: 4 per entry
+_STORE_BASE = _STACK_BASE + 4 * _STORE_ENTRIES
 #: Length of the ``scan_work`` array (float64) of :func:`wheel_rail_geometry`.
-SCAN_WORK_SIZE = _SCAN_ROWS * SCAN_SECTIONS
+SCAN_WORK_SIZE = _STORE_BASE + _STORE_FIELDS * _STORE_ENTRIES
 
 
 @njit(inline="always")
@@ -169,16 +198,27 @@ def _gap_at_sample(i, wheel, w_start, w_step, rail, r_start, r_step, pose):
 
 
 @njit(inline="always")
-def _coarse_points(work, rows, n_steps, i_lo, wheel, coef):
+def _rail_height(rail, s):
+    """Rail height at fractional rail-profile index 0 <= s < n - 1 (the interval's cubic)."""
+    j = np.uint64(s)  # s >= 0: unsigned, no negative-index wrap-around
+    t = s - j
+    return rail[L.PROFILE_CUBIC_0, j] + t * (
+        rail[L.PROFILE_CUBIC_1, j]
+        + t * (rail[L.PROFILE_CUBIC_2, j] + t * rail[L.PROFILE_CUBIC_3, j])
+    )
+
+
+@njit(inline="always")
+def _coarse_points(work, base, rows, n_steps, i_lo, stride, wheel, coef):
     """Rail-profile index s (``work[k]``) and height w (``work[rows + k]``) in the rail frame of
     the trace-line point of every coarse section i_lo + k STRIDE, k < n_steps, from the per-call
     coefficients of :func:`_scan_coefficients`. Branch-free: LLVM vectorises it (SIMD square
     roots), which is why the scan is split into this pass and the lookups."""
-    a = 0
-    b = rows
+    a = base
+    b = base + rows
     r0, k2, n2, sa, sb, sc, sr, wa, wb, wc, wr = coef
     for k in range(n_steps):
-        i = i_lo + k * _COARSE_STRIDE
+        i = i_lo + k * stride
         h = wheel[L.PROFILE_HEIGHT, i]
         slope = wheel[L.PROFILE_SLOPE, i]
         root = n2 - k2 * (slope * slope)
@@ -189,7 +229,7 @@ def _coarse_points(work, rows, n_steps, i_lo, wheel, coef):
 
 
 @njit(inline="always")
-def _scan_coefficients(i_lo, w_start, w_step, r_start, pose):
+def _scan_coefficients(i_lo, stride, w_start, w_step, r_start, pose):
     """The trace-line point of section i_lo + k STRIDE in the rail frame, as coefficients.
 
     Expanding :func:`_trace_point` and :func:`_to_rail_frame` (all linear in r sin(theta),
@@ -221,7 +261,7 @@ def _scan_coefficients(i_lo, w_start, w_step, r_start, pose):
     wf = -srr * cpsi * sphi - crr * cphi
     inv = pose[_P_RAIL_INV_STEP]
     py0 = pose[_P_TAPE] + (w_start + i_lo * w_step)
-    dpy = _COARSE_STRIDE * w_step
+    dpy = stride * w_step
     sa = (v0 + vp * py0 - r_start) * inv
     sb = vp * dpy * inv
     sc = (ve * a_t + vf * b_t) * k_c * inv
@@ -233,136 +273,248 @@ def _scan_coefficients(i_lo, w_start, w_step, r_start, pose):
     return (pose[_P_R0], k_c * k_c, pose[_P_TRACE_NORM2], sa, sb, sc, sr, wa, wb, wc, wr)
 
 
+@njit(inline="always")
+def _needs_split(g_a, g_b, length, bound, level):
+    """Whether the gap between two scanned sections ``length`` apart could hold a minimum below
+    ``level`` that neither shows: with |g''| <= ``bound`` it dips at most bound length^2 / 8
+    below the lower end, and it is monotone (no minimum inside) when the ends differ by more
+    than bound length^2 (g' then never reaches zero: it is within bound length of the secant's
+    slope everywhere). An interval reaching past the rail's edge is searched whenever its other
+    end is within _EDGE_MARGIN of the level."""
+    low = min(g_a, g_b)
+    if low >= _NO_CONTACT:
+        return False
+    if max(g_a, g_b) >= _NO_CONTACT:
+        return low < level + _EDGE_MARGIN
+    reach = bound * length * length
+    if low - 0.125 * reach >= level:
+        return False
+    return abs(g_b - g_a) <= reach
+
+
+@njit(inline="always")
+def _curvature_bound(wheel, rail, a, b, j_a, j_b, yaw_factor):
+    """Bound on |g''| of the gap between wheel samples a and b, whose points are over rail
+    samples j_a and j_b. Along the trace line g ~ -h(u) - R(v) with v ~ u, so g'' lies in
+    [-(h''max + R''max), -(h''min + R''min)] over the interval (the profiles' tabulated ranges,
+    which cancel on a conformal tread); on top, a fraction of both magnitudes for the terms the
+    approximation drops (dv/du differs from 1 by the roll, yaw and rail roll), and the yaw
+    term r k2 h''^2 of the trace line's height r sqrt(N2 - k2 h'^2)."""
+    w_lo = min(wheel[L.PROFILE_SECOND_DERIVATIVE_MIN, a], wheel[L.PROFILE_SECOND_DERIVATIVE_MIN, b])
+    w_hi = max(wheel[L.PROFILE_SECOND_DERIVATIVE_MAX, a], wheel[L.PROFILE_SECOND_DERIVATIVE_MAX, b])
+    r_lo = min(
+        rail[L.PROFILE_SECOND_DERIVATIVE_MIN, j_a], rail[L.PROFILE_SECOND_DERIVATIVE_MIN, j_b]
+    )
+    r_hi = max(
+        rail[L.PROFILE_SECOND_DERIVATIVE_MAX, j_a], rail[L.PROFILE_SECOND_DERIVATIVE_MAX, j_b]
+    )
+    core = max(abs(w_hi + r_hi), abs(w_lo + r_lo))
+    w_abs = max(abs(w_lo), abs(w_hi))
+    r_abs = max(abs(r_lo), abs(r_hi))
+    return _BOUND_SAFETY * core + _CROSS_FRACTION * (w_abs + r_abs) + yaw_factor * w_abs * w_abs
+
+
+@njit(inline="always")
+def _emit(work, state, j, g, store_level):
+    """The search's bookkeeping for the next section (sample ``j``, gap ``g``) in lateral order.
+
+    ``state`` = (previous sample, its gap, the gap before it, highest gap since the last kept
+    minimum, minima kept, lowest gap seen). The previous section is a local minimum when neither
+    neighbour is lower (the right one strictly); it is kept, with the highest gap between it and
+    the minimum kept before it (its saddle on the left), when it is below ``store_level``. Other
+    sections (and minima above the level) only raise the running saddle."""
+    prev_j, prev_g, prev2_g, run_max, n_store, lowest = state
+    if prev_g <= prev2_g and prev_g < g and prev_g < store_level:
+        if n_store < _STORE_ENTRIES:
+            base = _STORE_BASE + _STORE_FIELDS * n_store
+            work[base] = prev_j
+            work[base + 1] = prev_g
+            work[base + 2] = run_max
+            n_store += 1
+        else:  # full (a profile rippled at the grid scale): keep the lower of the last two
+            base = _STORE_BASE + _STORE_FIELDS * (n_store - 1)
+            if prev_g < work[base + 1]:
+                work[base] = prev_j
+                work[base + 1] = prev_g
+        run_max = -_NO_CONTACT
+    elif prev_g > run_max:
+        run_max = prev_g
+    if g < lowest:
+        lowest = g
+    return (j, g, prev_g, run_max, n_store, lowest)
+
+
+@njit(inline="always")
+def _fine_scan(work, state, a, b, store_level, wheel, w_start, w_step, r_start, rail, pose):
+    """Every section of the coarse interval (a, b] passed to :func:`_emit` in lateral order.
+
+    The interior sections go through the coarse scan's two passes (stride 1, chunks of
+    _FINE_CHUNK): independent evaluations that the processor overlaps, several times cheaper
+    than the same number of dependent ones (a bisection's)."""
+    top = rail.shape[1] - 1
+    rows = _FINE_CHUNK
+    for start in range(a + 1, b, _FINE_CHUNK):
+        n = min(_FINE_CHUNK, b - start)
+        coef = _scan_coefficients(start, 1, w_start, w_step, r_start, pose)
+        _coarse_points(work, _FINE_BASE, rows, n, start, 1, wheel, coef)
+        for k in range(n):
+            g = _NO_CONTACT
+            s = work[_FINE_BASE + k]
+            if 0.0 <= s < top:
+                g = work[_FINE_BASE + rows + k] - _rail_height(rail, s)
+            state = _emit(work, state, start + k, g, store_level)
+    return state
+
+
 @njit(_nrt=False)
-def _refine(ic, g_left, g_centre, g_right, wheel, w_start, w_step, rail, r_start, r_step, pose):
-    """Refine the coarse minimum at wheel sample ``ic`` to the local minimum of the gap.
+def _search(work, rows, n_steps, i_lo, stride, level, store_level, wheel, w_start, w_step, rail,
+            r_start, r_step, pose):  # fmt: skip
+    """All local minima of the gap on the wheel grid below ``store_level``, in lateral order,
+    from the coarse gaps in ``work`` (rows: rail index, gap), bisecting every coarse interval
+    that :func:`_needs_split` cannot clear against ``level``. Writes the store (sample, gap,
+    saddle on the left) and returns (number kept, lowest gap of any section evaluated)."""
+    n_rail = rail.shape[1]
+    # the yaw term of the gap's curvature: the trace line's height on a section of slope h' is
+    # r sqrt(N2 - k2 h'^2), whose second derivative adds up to about r k2 h''^2
+    k2 = pose[_P_SIN_PSI] * pose[_P_COS_PHI]
+    k2 *= k2
+    r0 = pose[_P_R0]
+    wide = stride * w_step > 2.0 * L.BOUND_HALF_WIDTH
+    state = (-1, _NO_CONTACT, _NO_CONTACT, -_NO_CONTACT, 0, _NO_CONTACT)
+    state = _emit(work, state, i_lo, work[rows], store_level)
+    for k in range(n_steps - 1):
+        a = i_lo + k * stride
+        b = a + stride
+        g_a = work[rows + k]
+        g_b = work[rows + k + 1]
+        # bound on |g''| over the interval: both profiles' bounds around its two ends
+        bound = math.inf
+        s_a = work[k]
+        s_b = work[k + 1]
+        if not wide and 0.0 <= s_a < n_rail and 0.0 <= s_b < n_rail:
+            if abs(s_b - s_a) * r_step <= 2.0 * L.BOUND_HALF_WIDTH:
+                bound = _curvature_bound(wheel, rail, a, b, int(s_a), int(s_b), r0 * k2)
+        if not _needs_split(g_a, g_b, stride * w_step, bound, level):
+            state = _emit(work, state, b, g_b, store_level)
+            continue
+        state = _fine_scan(work, state, a, b, store_level, wheel, w_start, w_step, r_start, rail,
+                           pose)  # fmt: skip
+        state = _emit(work, state, b, g_b, store_level)
+    state = _emit(work, state, -1, _NO_CONTACT, store_level)  # closes a minimum at the end
+    return state[4], state[5]
 
-    The vertex of the parabola through the coarse minimum and its coarse neighbours gives a
-    first estimate; from the grid sample nearest to it the search walks downhill on the grid
-    (at most one coarse stride) until the minimum is bracketed, and the vertex of the parabola
-    through the bracketing samples is the answer (the gap is locally quadratic in u).
 
-    Returns (gap, u, point): ``point`` = (h, h', h'', dx, dy, dz, r, v) of the wheel profile at
-    u, the trace-line offsets, the section radius and the rail-profile lateral, for the patch.
-    """
-    n_wheel = wheel.shape[1]
-    denominator = g_left - 2.0 * g_centre + g_right
-    shift = 0.0
-    if denominator > 0.0 and g_left < _NO_CONTACT and g_right < _NO_CONTACT:
-        shift = min(max(0.5 * (g_left - g_right) / denominator, -1.0), 1.0)
-    j = min(max(int(round(ic + shift * _COARSE_STRIDE)), 1), n_wheel - 2)
-    g = _gap_at_sample(j, wheel, w_start, w_step, rail, r_start, r_step, pose)
-    gm = _gap_at_sample(j - 1, wheel, w_start, w_step, rail, r_start, r_step, pose)
-    gp = _gap_at_sample(j + 1, wheel, w_start, w_step, rail, r_start, r_step, pose)
-    for _ in range(_COARSE_STRIDE):
-        if gm < g and j > 1:
-            j -= 1
-            gp = g
-            g = gm
-            gm = _gap_at_sample(j - 1, wheel, w_start, w_step, rail, r_start, r_step, pose)
-        elif gp < g and j < n_wheel - 2:
-            j += 1
-            gm = g
-            g = gp
-            gp = _gap_at_sample(j + 1, wheel, w_start, w_step, rail, r_start, r_step, pose)
-        else:
-            break
-    u_sample = w_start + j * w_step
-    u_star = u_sample
-    curvature = gm - 2.0 * g + gp
-    if curvature > 0.0 and gm < _NO_CONTACT and gp < _NO_CONTACT:
-        u_star += min(max(0.5 * (gm - gp) / curvature, -0.5), 0.5) * w_step
-    # _gap_at_lateral(u_star), keeping the intermediate values for the patch
-    inside, wh, ws, w2 = _hermite(wheel, w_start, w_step, u_star)
-    g_star = _NO_CONTACT
-    dx, dy, dz, r = _trace_point(u_star, wh, ws, pose)
+@njit(_nrt=False)
+def _point_at(u, wheel, w_start, w_step, rail, r_start, pose):
+    """Gap at wheel lateral ``u`` (Hermite wheel profile) and, for the patch, ``point`` = (h, h',
+    h'', dx, dy, dz, r, v): the wheel profile there, the trace-line offsets, the section radius
+    and the rail-profile lateral."""
+    inside, wh, ws, w2 = _hermite(wheel, w_start, w_step, u)
+    dx, dy, dz, r = _trace_point(u, wh, ws, pose)
     v, w = _to_rail_frame(dy, dz, pose)
+    g = _NO_CONTACT
     if inside:
         rh = _height_at(rail, r_start, pose[_P_RAIL_INV_STEP], v)
         if not math.isnan(rh):
-            g_star = w - rh
-    if g_star > g:  # the interpolated vertex is never worse than the best sample
-        inside, wh, ws, w2 = _hermite(wheel, w_start, w_step, u_sample)
-        dx, dy, dz, r = _trace_point(u_sample, wh, ws, pose)
-        v, w = _to_rail_frame(dy, dz, pose)
-        return g, u_sample, (wh, ws, w2, dx, dy, dz, r, v)
-    return g_star, u_star, (wh, ws, w2, dx, dy, dz, r, v)
-
-
-@njit(inline="always")
-def _minimum(minima, g_prev2, g_prev, g, i_prev, i_split):
-    """The scan's bookkeeping: the section at wheel sample ``i_prev`` has gap ``g_prev`` between
-    ``g_prev2`` and ``g``; if neither neighbour is lower it is a local minimum, kept when it is
-    among the best two of its zone. ``minima`` = (t0, t1, f0, f1, t0_i, t1_i, f0_i, f1_i): per
-    zone (t tread, f flange: samples <= i_split) the best and the runner-up as (left, centre,
-    right) coarse gaps, and their samples (-1: none)."""
-    t0, t1, f0, f1, t0_i, t1_i, f0_i, f1_i = minima
-    if g_prev <= g_prev2 and g_prev <= g and g_prev < _NO_CONTACT:
-        triple = (g_prev2, g_prev, g)
-        if i_prev <= i_split:
-            if g_prev < f0[1]:
-                f1, f1_i, f0, f0_i = f0, f0_i, triple, i_prev
-            elif g_prev < f1[1]:
-                f1, f1_i = triple, i_prev
-        else:
-            if g_prev < t0[1]:
-                t1, t1_i, t0, t0_i = t0, t0_i, triple, i_prev
-            elif g_prev < t1[1]:
-                t1, t1_i = triple, i_prev
-    return (t0, t1, f0, f1, t0_i, t1_i, f0_i, f1_i)
-
-
-@njit(inline="always")
-def _coarse_scan(work, n_steps, i_lo, i_split, wheel, w_start, w_step, rail, r_start, pose):
-    """The coarse scan of sections i_lo + k STRIDE, k < n_steps, in two passes over ``work``
-    (at least 2 n_steps floats): the trace-line points of all sections (SIMD), then the rail
-    lookups (an indexed gather: scalar) with the local minima as they come; a sentinel closes
-    a minimum at the last section. Returns the minima of :func:`_minimum`."""
-    rows = max(n_steps, 1)
-    coef = _scan_coefficients(i_lo, w_start, w_step, r_start, pose)
-    _coarse_points(work, rows, n_steps, i_lo, wheel, coef)
-    none = (_NO_CONTACT, _NO_CONTACT, _NO_CONTACT)
-    minima = (none, none, none, none, -1, -1, -1, -1)
-    g_prev2 = _NO_CONTACT
-    g_prev = _NO_CONTACT
-    top = rail.shape[1] - 1
-    for step_index in range(n_steps + 1):
-        g = _NO_CONTACT
-        if step_index < n_steps:
-            s = work[step_index]
-            if 0.0 <= s < top:
-                j = np.uint64(s)  # s >= 0: unsigned, no negative-index wrap-around
-                t = s - j
-                rh = rail[L.PROFILE_CUBIC_0, j] + t * (
-                    rail[L.PROFILE_CUBIC_1, j]
-                    + t * (rail[L.PROFILE_CUBIC_2, j] + t * rail[L.PROFILE_CUBIC_3, j])
-                )
-                g = work[rows + step_index] - rh
-        i_prev = i_lo + (step_index - 1) * _COARSE_STRIDE
-        minima = _minimum(minima, g_prev2, g_prev, g, i_prev, i_split)
-        g_prev2 = g_prev
-        g_prev = g
-    return minima
+            g = w - rh
+    return g, (wh, ws, w2, dx, dy, dz, r, v)
 
 
 @njit(_nrt=False)
-def _coarse_scan_by_section(n_steps, i_lo, i_split, wheel, w_start, w_step, rail, r_start,
-                            r_step, pose):  # fmt: skip
-    """:func:`_coarse_scan` without a work array, one section at a time (the same minima)."""
-    none = (_NO_CONTACT, _NO_CONTACT, _NO_CONTACT)
-    minima = (none, none, none, none, -1, -1, -1, -1)
-    g_prev2 = _NO_CONTACT
-    g_prev = _NO_CONTACT
-    for step_index in range(n_steps + 1):
-        g = _NO_CONTACT
-        if step_index < n_steps:
-            i = i_lo + step_index * _COARSE_STRIDE
-            g = _gap_at_sample(i, wheel, w_start, w_step, rail, r_start, r_step, pose)
-        i_prev = i_lo + (step_index - 1) * _COARSE_STRIDE
-        minima = _minimum(minima, g_prev2, g_prev, g, i_prev, i_split)
-        g_prev2 = g_prev
-        g_prev = g
-    return minima
+def _vertex(j, g, wheel, w_start, w_step, rail, r_start, r_step, pose):
+    """The minimum at grid sample ``j`` (gap ``g``) refined to the vertex of the parabola through
+    it and its neighbours (the gap is locally quadratic in u); never above ``g``.
+    Returns (gap, u)."""
+    n_wheel = wheel.shape[1]
+    u_sample = w_start + j * w_step
+    if j < 1 or j > n_wheel - 2:
+        return g, u_sample
+    gm = _gap_at_sample(j - 1, wheel, w_start, w_step, rail, r_start, r_step, pose)
+    gp = _gap_at_sample(j + 1, wheel, w_start, w_step, rail, r_start, r_step, pose)
+    curvature = gm - 2.0 * g + gp
+    if not (curvature > 0.0 and gm < _NO_CONTACT and gp < _NO_CONTACT):
+        return g, u_sample
+    u_star = u_sample + min(max(0.5 * (gm - gp) / curvature, -0.5), 0.5) * w_step
+    g_star, _ = _point_at(u_star, wheel, w_start, w_step, rail, r_start, pose)
+    if g_star > g:
+        return g, u_sample
+    return g_star, u_star
+
+
+@njit(inline="always")
+def _entry(i, field):
+    return _STORE_BASE + _STORE_FIELDS * i + field
+
+
+@njit(inline="always")
+def _lowest(work, lo, hi):
+    """Lowest refined gap of the kept minima lo..hi."""
+    low = work[_entry(lo, 3)]
+    for i in range(lo + 1, hi + 1):
+        low = min(low, work[_entry(i, 3)])
+    return low
+
+
+@njit(inline="always")
+def _effective_gap(work, i, reference):
+    """Kept minimum i's gap for the normal contact: minus its share of the depth when it
+    penetrates, its gap above the rail when it does not (relative to the reference gap)."""
+    local = work[_entry(i, 3)] - reference
+    return -work[_entry(i, 5)] if local < 0.0 else local
+
+
+@njit(_nrt=False)
+def _share_depths(work, n_store, reference):
+    """Each kept minimum's penetration depth (field 5 of its entry), so that the wheel's total
+    normal force is continuous however the minima and their regions change.
+
+    The minima lie in lateral order with the highest gap between neighbours (field 2, the saddle
+    on the left of each). A stretch of minima under a ceiling c (the rail, ``reference``, for
+    the whole wheel) splits at its highest saddle s into two basins. When s is below c, the
+    depth from c down to s belongs to both basins, plus any depth D handed down from above:
+    it is shared between them in proportion to their depths below s (the lowest gap of each),
+    and each basin is split again under ceiling s. A minimum alone under ceiling c gets c - g
+    plus its share. When s is at or above c the basins are separate (D is shared by their
+    depths below c). Each share is continuous in the gaps: when a basin's depth below s
+    vanishes (a minimum merging into its saddle, or just born on a flank) its share goes to
+    zero; when s rises through c the shared depth vanishes; when two minima exchange which is
+    deepest nothing jumps. Separate regions get exactly their own depths (the paper's
+    two-point contact). The stretches wait on a stack in the work array (one entry per
+    minimum at most)."""
+    sp = _STACK_BASE
+    work[sp] = 0
+    work[sp + 1] = n_store - 1
+    work[sp + 2] = reference
+    work[sp + 3] = 0.0
+    sp += 4
+    while sp > _STACK_BASE:
+        sp -= 4
+        lo = int(work[sp])
+        hi = int(work[sp + 1])
+        ceiling = work[sp + 2]
+        handed = work[sp + 3]
+        if lo == hi:
+            work[_entry(lo, 5)] = ceiling - work[_entry(lo, 3)] + handed
+            continue
+        split = lo + 1  # the highest saddle inside (the leftmost of equal ones)
+        for i in range(lo + 2, hi + 1):
+            if work[_entry(i, 2)] > work[_entry(split, 2)]:
+                split = i
+        saddle = work[_entry(split, 2)]
+        level = min(saddle, ceiling)
+        left = max(level - _lowest(work, lo, split - 1), 0.0)
+        right = max(level - _lowest(work, split, hi), 0.0)
+        shared = handed + max(ceiling - saddle, 0.0)
+        weight = 0.5 if left + right <= 0.0 else left / (left + right)
+        work[sp] = split
+        work[sp + 1] = hi
+        work[sp + 2] = level
+        work[sp + 3] = (1.0 - weight) * shared
+        work[sp + 4] = lo
+        work[sp + 5] = split - 1
+        work[sp + 6] = level
+        work[sp + 7] = weight * shared
+        sp += 8
 
 
 @njit
@@ -388,11 +540,12 @@ def wheel_rail_geometry(
     wheelset centre lateral/vertical displacement, roll and yaw; the rail's lateral and vertical
     displacement and roll under this wheel, each including the irregularity. ``wheel`` and
     ``rail`` are (3, n) profile tables, ``wheel_meta``/``rail_meta`` their parameters (layout).
-    ``patch`` is a (MAX_PATCHES, GEOMETRY_SIZE) array, written in place; a zone whose search
-    found no genuine (interior) minimum has ``IN_SEARCH`` = 0. ``scan_work``, optional, is a
-    float array of at least ``SCAN_WORK_SIZE`` the scan may overwrite (omitted: allocated per
-    call). Returns the number of zones with a minimum (1 or 2); contact itself is
-    ``patch[k, GAP] < 0``.
+    ``patch`` is a (MAX_PATCHES, GEOMETRY_SIZE) array, written in place: one row per minimum of
+    the gap within REPORT_BAND of the rail, in lateral order (flange side first), or the
+    closest approach alone when the wheel is in the air; unused rows have ``IN_SEARCH`` = 0.
+    ``scan_work``, optional, is a float array of ``SCAN_WORK_SIZE`` the search may overwrite
+    (omitted: allocated per call). Returns the number of rows filled (0 only when no section
+    is above the rail); contact itself is ``patch[k, GAP] < 0``.
     """
     cos_phi = math.cos(wheelset_roll)
     sin_phi = math.sin(wheelset_roll)
@@ -427,8 +580,8 @@ def wheel_rail_geometry_trig(
     """:func:`wheel_rail_geometry` given cos and sin of the wheelset's roll and yaw (track
     frame, not side-local), so that both wheels of a wheelset and the creepages share them.
 
-    ``scan_work`` (float, overwritten) holds two values per coarse section of the scan; one of
-    ``SCAN_WORK_SIZE`` does for any rail head (a shorter one: the scan goes section by section).
+    ``scan_work`` (float, overwritten, ``SCAN_WORK_SIZE`` long) holds the coarse scan, the
+    bisection's stack and the minima found.
 
     Compiled without NRT (``_nrt=False``): it never allocates, and so numba emits no reference
     counting for its array arguments and views, which here cost as much as the scan itself (an
@@ -489,65 +642,103 @@ def wheel_rail_geometry_trig(
     u_hi = (rail_hi - lat - r0 * sin_phi) / cos_phi - tape_lateral + margin
     i_lo = max(int(math.floor((u_lo - w_start) / w_step)), 0)
     i_hi = min(int(math.ceil((u_hi - w_start) / w_step)), n_wheel - 1)
-    # flange zone: samples with index <= i_split
-    i_split = int(math.floor((wheel_meta[L.WHEEL_FLANGE_ZONE_END] - w_start) / w_step))
 
     for k in range(L.MAX_PATCHES):
         for f in range(L.GEOMETRY_SIZE):
             patch[k, f] = 0.0
         patch[k, L.GAP] = _NO_CONTACT
+        patch[k, L.LOCAL_GAP] = _NO_CONTACT
+    if i_hi <= i_lo:
+        return 0
 
-    # Coarse scan of the whole reachable trace line: the points of all sections first.
-    n_steps = (i_hi - i_lo) // _COARSE_STRIDE + 1 if i_hi >= i_lo else 0
-    if scan_work.shape[0] >= _SCAN_ROWS * max(n_steps, 1):
-        minima = _coarse_scan(
-            scan_work, n_steps, i_lo, i_split, wheel, w_start, w_step, rail, r_start, pose
-        )
-    else:  # a scan longer than the work array (a very wide rail profile): one section at a time
-        minima = _coarse_scan_by_section(
-            n_steps, i_lo, i_split, wheel, w_start, w_step, rail, r_start, r_step, pose
-        )
-    t0, t1, f0, f1, t0_i, t1_i, f0_i, f1_i = minima
-
-    found = 0
-    for zone in range(2):
-        if zone == 0:
-            c0, c1, q0, q1 = t0_i, t1_i, t0, t1
+    # Coarse scan of the whole reachable trace line (a longer stride if it is very wide: the
+    # bisection then has no curvature bound and looks at every section, still exact).
+    stride = _COARSE_STRIDE
+    if (i_hi - i_lo) // stride + 1 > SCAN_SECTIONS:
+        stride = (i_hi - i_lo) // (SCAN_SECTIONS - 1) + 1
+    n_steps = (i_hi - i_lo) // stride + 1
+    rows = n_steps
+    coef = _scan_coefficients(i_lo, stride, w_start, w_step, r_start, pose)
+    _coarse_points(scan_work, 0, rows, n_steps, i_lo, stride, wheel, coef)
+    top = n_rail - 1
+    for k in range(n_steps):  # rail lookups: gap of each coarse section
+        s = scan_work[k]
+        g = _NO_CONTACT
+        if 0.0 <= s < top:
+            g = scan_work[rows + k] - _rail_height(rail, s)
         else:
-            c0, c1, q0, q1 = f0_i, f1_i, f0, f1
-        if c0 < 0:
-            continue
-        best_gap, best_u, point = _refine(
-            c0, q0[0], q0[1], q0[2], wheel, w_start, w_step, rail, r_start, r_step, pose
-        )
-        # A second minimum the coarse scan could not tell apart from the first is refined too.
-        if c1 >= 0 and q1[1] <= q0[1] + _REFINE_BAND:
-            gap1, u1, point1 = _refine(
-                c1, q1[0], q1[1], q1[2], wheel, w_start, w_step, rail, r_start, r_step, pose
-            )
-            if gap1 < best_gap:
-                best_gap, best_u, point = gap1, u1, point1
-        if best_gap >= _NO_CONTACT:
-            continue
-        k = L.PATCH_FLANGE if zone == 1 else L.PATCH_TREAD
-        _fill_patch(
-            patch, k, best_u, point, best_gap - rail_meta[L.RAIL_GAP_REFERENCE], side, rail,
-            r_start, r_step, rr, pose,
+            scan_work[k] = -1.0  # outside the rail: no curvature bound for its intervals
+        scan_work[rows + k] = g
+
+    reference = rail_meta[L.RAIL_GAP_REFERENCE]
+    level = reference + REPORT_BAND
+    n_store, lowest = _search(
+        scan_work, rows, n_steps, i_lo, stride, level, level, wheel, w_start, w_step, rail,
+        r_start, r_step, pose,
+    )  # fmt: skip
+    if n_store == 0:
+        # The wheel is in the air: find its closest approach exactly (below the lowest gap seen).
+        if lowest >= _NO_CONTACT:
+            return 0
+        n_store, lowest = _search(
+            scan_work, rows, n_steps, i_lo, stride, lowest, lowest + 1.0e-12, wheel, w_start,
+            w_step, rail, r_start, r_step, pose,
         )  # fmt: skip
-        found += 1
-    return found
+    for i in range(n_store):
+        base = _STORE_BASE + _STORE_FIELDS * i
+        g_star, u_star = _vertex(
+            int(scan_work[base]), scan_work[base + 1], wheel, w_start, w_step, rail, r_start,
+            r_step, pose,
+        )  # fmt: skip
+        scan_work[base + 3] = g_star
+        scan_work[base + 4] = u_star
+    _share_depths(scan_work, n_store, reference)
+
+    # Keep the MAX_PATCHES most penetrating minima (then the nearest to the rail).
+    chosen = 0  # bit i: store entry i is kept
+    for _ in range(min(n_store, L.MAX_PATCHES)):
+        best = -1
+        best_gap = math.inf
+        for i in range(n_store):
+            if chosen & (1 << i):
+                continue
+            effective = _effective_gap(scan_work, i, reference)
+            if effective < best_gap:
+                best = i
+                best_gap = effective
+        chosen |= 1 << best
+    flange_end = wheel_meta[L.WHEEL_FLANGE_ZONE_END]
+    k = 0
+    for i in range(n_store):  # in lateral order
+        if not chosen & (1 << i):
+            continue
+        base = _STORE_BASE + _STORE_FIELDS * i
+        u_star = scan_work[base + 4]
+        _, point = _point_at(u_star, wheel, w_start, w_step, rail, r_start, pose)
+        local_gap = scan_work[base + 3] - reference
+        _fill_patch(
+            patch, k, u_star, point, local_gap, _effective_gap(scan_work, i, reference),
+            u_star <= flange_end, side, rail, r_start, r_step, rr, pose,
+        )  # fmt: skip
+        k += 1
+    return k
 
 
 @njit(_nrt=False)
-def _fill_patch(patch, k, u, point, gap, side, rail, r_start, r_step, rail_roll, pose):
-    """Contact point, angles, rolling radius and relative curvatures at the refined minimum.
+def _fill_patch(patch, k, u, point, local_gap, effective_gap, on_flange, side, rail, r_start,
+                r_step, rail_roll, pose):  # fmt: skip
+    """Contact point, angles, rolling radius and relative curvatures of the minimum at ``u``.
 
-    ``point`` as returned by :func:`_refine`: the wheel profile at u and the trace-line point.
+    ``point`` as returned by :func:`_point_at`; ``local_gap`` (the vertical gap there) and
+    ``effective_gap`` (for the normal contact) relative to the reference gap.
     """
     wh, ws, w2, dx, dy, dz, r, v = point
     inside, rh, rs, r2 = _hermite(rail, r_start, r_step, v)
     patch[k, L.IN_SEARCH] = 1.0
-    patch[k, L.GAP] = gap
+    patch[k, L.GAP] = effective_gap
+    patch[k, L.LOCAL_GAP] = local_gap
+    patch[k, L.WATER_LEVEL] = local_gap - effective_gap
+    patch[k, L.FLANGE_ZONE] = 1.0 if on_flange else 0.0
     patch[k, L.WHEEL_LATERAL] = u
     patch[k, L.RAIL_LATERAL] = v
     # Offsets back to true track signs: only the lateral component mirrors.

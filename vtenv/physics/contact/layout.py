@@ -45,15 +45,27 @@ PROFILE_CUBIC_0 = 3
 PROFILE_CUBIC_1 = 4
 PROFILE_CUBIC_2 = 5
 PROFILE_CUBIC_3 = 6
-PROFILE_ROWS = 7
+# Rows 7, 8: the least and the greatest d2 height / d lateral2 of the stored cubics within
+# +-BOUND_HALF_WIDTH of each sample (1/m), from which the search bounds how far the gap can dip
+# between two scanned sections (the wheel's and the rail's second derivatives largely cancel on
+# a conformal tread, which a bound on their magnitudes alone would not see).
+PROFILE_SECOND_DERIVATIVE_MIN = 7
+PROFILE_SECOND_DERIVATIVE_MAX = 8
+PROFILE_ROWS = 9
+BOUND_HALF_WIDTH = 0.6e-3  # m: half the coarse scan's 1 mm step and a margin
 
-# --- geometry result of one patch (``patch[k, FIELD]``), k = TREAD or FLANGE --------------------
-MAX_PATCHES = 2
-PATCH_TREAD = 0
-PATCH_FLANGE = 1
+# --- geometry result of one patch (``patch[k, FIELD]``), k < MAX_PATCHES ------------------------
+# One patch per local minimum of the vertical gap along the trace line that penetrates (or comes
+# within the search's report band of the rail), deepest first when there are more than
+# MAX_PATCHES, stored in order of wheel-profile lateral (flange side first) by the geometry; the
+# wheel's contact (wheel.py) then moves each patch to the slot that followed it last step.
+MAX_PATCHES = 4
 
-IN_SEARCH = 0  # 1.0 when the search found a genuine minimum in this zone, else 0.0
-GAP = 1  # m, minimum vertical gap minus the reference gap; < 0 means compression
+IN_SEARCH = 0  # 1.0 when this slot holds a minimum the search found, else 0.0
+# m, the patch's effective gap: minus its penetration depth (< 0 means compression), which for
+# a region of penetration of its own is the vertical gap minus the reference gap (the paper's
+# dZ - dZ_0); see WATER_LEVEL. Above the rail, the vertical gap itself.
+GAP = 1
 WHEEL_LATERAL = 2  # m, wheel-profile lateral of the contact point
 RAIL_LATERAL = 3  # m, rail-profile lateral of the contact point (rail-local)
 OFFSET_X = 4  # m, contact point minus wheelset centre, track frame (true signs, not side-local)
@@ -65,7 +77,14 @@ ROLLING_RADIUS = 9  # m, radius of the wheel circle through the contact point
 CURVATURE_A = 10  # 1/m, relative curvature in the rolling direction, 0.5 * sum
 CURVATURE_B = 11  # 1/m, relative curvature in the lateral direction, 0.5 * sum
 RAIL_TRACK_LATERAL = 12  # m, side-local track lateral of the contact point
-GEOMETRY_SIZE = 13
+# m, the level from which this patch's penetration counts (LOCAL_GAP - GAP): 0 for a minimum
+# alone in its region of penetration; for minima sharing a region, the region's depth above
+# their saddles is shared between them (geometry._share_depths), which keeps the wheel's total
+# normal force continuous when a region splits, merges, grows a minimum or changes its deepest.
+WATER_LEVEL = 13
+LOCAL_GAP = 14  # m, vertical gap at the patch's minimum minus the reference gap (GAP + WATER_LEVEL)
+FLANGE_ZONE = 15  # 1.0 when the contact point is on the flange (wheel lateral <= flange zone end)
+GEOMETRY_SIZE = 16
 
 # --- one wheel's full contact result, appended to the geometry slots of ``patch`` --------------
 NORMAL_APPROACH = GEOMETRY_SIZE + 0  # m, compression along the normal (eqs 2-4); 0 if separated
@@ -131,11 +150,14 @@ CP_RELAXATION_LENGTH = 10  # -, relaxation length in units of the semi-axis a (t
 CP_SIZE = 11
 
 # --- creep relaxation (``creep_state[k, CREEP_*]`` of one wheel, ``relax[RELAX_*]``) -----------
-# Each wheel keeps the creep force of each zone (tread, flange) from one step to the next.
+# Each wheel keeps the creep force of each patch slot from one step to the next, and where the slot
+# was on the wheel, so that a patch keeps its slot (and its relaxing creep force) while it moves.
 CREEP_STATE_FX = 0  # N, longitudinal creep force on the wheel (e1)
 CREEP_STATE_FY = 1  # N, lateral creep force on the wheel (e2)
 CREEP_STATE_MZ = 2  # N m, spin moment on the wheel (e3)
-CREEP_STATE_SIZE = 3
+CREEP_STATE_ACTIVE = 3  # 1.0 while this slot follows a patch in contact, else 0.0
+CREEP_STATE_WHEEL_LATERAL = 4  # m, wheel-profile lateral of that patch at the last call
+CREEP_STATE_SIZE = 5
 RELAX_DT = 0  # s, the time step; 0 means steady creep (and the state is set to it)
 RELAX_RAIL_LATERAL = 1  # 1/kg, bound on the rail head's instantaneous lateral mobility
 RELAX_RAIL_VERTICAL = 2  # 1/kg, the same, vertical

@@ -44,8 +44,34 @@ def _table(profile: P.UniformProfile) -> np.ndarray:
     table[L.PROFILE_CUBIC_1, :-1] = m[:-1]
     table[L.PROFILE_CUBIC_2, :-1] = 3.0 * d - 2.0 * m[:-1] - m[1:]
     table[L.PROFILE_CUBIC_3, :-1] = m[:-1] + m[1:] - 2.0 * d
+    low, high = second_derivative_range(table, profile.step)
+    table[L.PROFILE_SECOND_DERIVATIVE_MIN] = low
+    table[L.PROFILE_SECOND_DERIVATIVE_MAX] = high
     table.flags.writeable = False
     return table
+
+
+def second_derivative_range(table: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per sample, the least and greatest d2 height / d lateral2 of the profile within
+    +-``BOUND_HALF_WIDTH``: of the stored cubics (linear in t, so their extremes are at the
+    interval ends, 2 c2 and 2 c2 + 6 c3 over step^2) and of the tabulated second derivative.
+    The contact search bounds the dip of the gap between two scanned sections with them."""
+    c2 = table[L.PROFILE_CUBIC_2, :-1]
+    c3 = table[L.PROFILE_CUBIC_3, :-1]
+    ends = np.stack([2.0 * c2, 2.0 * c2 + 6.0 * c3]) / step**2
+    tabulated = table[L.PROFILE_SECOND_DERIVATIVE]
+    low = tabulated.copy()
+    high = tabulated.copy()
+    for k in (0, 1):  # each interval's extremes count for both of its samples
+        low[:-1] = np.minimum(low[:-1], ends[k])
+        low[1:] = np.minimum(low[1:], ends[k])
+        high[:-1] = np.maximum(high[:-1], ends[k])
+        high[1:] = np.maximum(high[1:], ends[k])
+    half = int(math.ceil(L.BOUND_HALF_WIDTH / step))
+    window = 2 * half + 1
+    view = np.lib.stride_tricks.sliding_window_view
+    return (view(np.pad(low, half, mode="edge"), window).min(axis=1),
+            view(np.pad(high, half, mode="edge"), window).max(axis=1))  # fmt: skip
 
 
 def flange_zone_end(profile: P.UniformProfile, angle: float = FLANGE_ZONE_ANGLE) -> float:

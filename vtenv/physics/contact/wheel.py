@@ -2,7 +2,7 @@
 
 The vehicle model calls :func:`wheel_contact_trig` for each wheel at each step (it allocates
 nothing); :func:`wheel_contact` is the entry for any other caller.
-For each zone (tread, flange) with a genuine minimum of the vertical gap (geometry.py):
+For each patch (a penetrating minimum of the vertical gap along the trace line, geometry.py):
 
 1. compression: the vertical interpenetration -gap (eq 2, the reference gap dZ_0 already
    removed) projected onto the contact normal (eqs 3, 4) gives the normal approach;
@@ -14,6 +14,11 @@ For each zone (tread, flange) with a genuine minimum of the vertical gap (geomet
    centre (plus the spin moment about e3) summed into the wheel's load on the wheelset.
 
 A separated patch (gap >= 0) contributes exactly zero: the wheel may lift off.
+
+The geometry lists the patches in lateral order; the creep state (the relaxing creep forces) is
+kept per slot, and each patch in contact takes the slot that was nearest to it on the wheel at
+the last call (within MATCH_DISTANCE), so a patch keeps its creep force while it moves and a new
+patch starts from none, whatever else appears or vanishes on the wheel.
 """
 
 from __future__ import annotations
@@ -109,7 +114,7 @@ def wheel_contact(
     ``vtenv.physics.contact.geometry.SCAN_WORK_SIZE`` for the trace-line scan (omitted: one is
     allocated per call). ``creep_state`` (MAX_PATCHES, CREEP_STATE_SIZE) and ``relax``
     (RELAX_SIZE), optional: the creep relaxation of :func:`_relaxed_creep` (omitted: steady
-    creep). Returns the number of patches in contact (0, 1 or 2).
+    creep). Returns the number of patches in contact (0 to MAX_PATCHES).
     """
     roll = wheelset_state[L.WS_ROLL]
     yaw = wheelset_state[L.WS_YAW]
@@ -127,6 +132,61 @@ def wheel_contact(
         wheel_meta, rail, rail_meta, contact_params, kalker_log_ratio, kalker_nu, kalker_values,
         kalker_slopes, patch, load, work, state, steps,
     )  # fmt: skip
+
+
+#: m: a patch in contact takes over the creep state of a slot whose patch was at most this far
+#: from it along the wheel profile at the last call (the nearest first). Separate patches of a
+#: wheel are centimetres apart; one patch moves by well under a millimetre per step except where
+#: the contact point runs fast over a conformal stretch (a few millimetres at most).
+MATCH_DISTANCE = 5.0e-3
+
+
+@njit(inline="always")
+def _slots_of_patches(patch, creep_state):
+    """Slot of ``creep_state`` for each patch row in contact (bit-packed, 8 bits a row; rows out
+    of contact get none): nearest active slot within MATCH_DISTANCE first, then a free slot."""
+    mapping = 0
+    rows_done = 0
+    slots_taken = 0
+    for _ in range(L.MAX_PATCHES):
+        best_distance = MATCH_DISTANCE
+        best_row = -1
+        best_slot = -1
+        for r in range(L.MAX_PATCHES):
+            if rows_done & (1 << r) or not (patch[r, L.IN_SEARCH] > 0.5 and patch[r, L.GAP] < 0.0):
+                continue
+            for s in range(L.MAX_PATCHES):
+                if slots_taken & (1 << s) or creep_state[s, L.CREEP_STATE_ACTIVE] < 0.5:
+                    continue
+                distance = abs(
+                    patch[r, L.WHEEL_LATERAL] - creep_state[s, L.CREEP_STATE_WHEEL_LATERAL]
+                )
+                if distance < best_distance:
+                    best_distance = distance
+                    best_row = r
+                    best_slot = s
+        if best_row < 0:
+            break
+        rows_done |= 1 << best_row
+        slots_taken |= 1 << best_slot
+        mapping |= best_slot << (8 * best_row)
+    for r in range(L.MAX_PATCHES):
+        if rows_done & (1 << r) or not (patch[r, L.IN_SEARCH] > 0.5 and patch[r, L.GAP] < 0.0):
+            continue
+        slot = -1
+        for s in range(L.MAX_PATCHES):  # a slot that followed nothing, else any left
+            if not slots_taken & (1 << s) and creep_state[s, L.CREEP_STATE_ACTIVE] < 0.5:
+                slot = s
+                break
+        if slot < 0:
+            for s in range(L.MAX_PATCHES):
+                if not slots_taken & (1 << s):
+                    slot = s
+                    break
+        rows_done |= 1 << r
+        slots_taken |= 1 << slot
+        mapping |= slot << (8 * r)
+    return mapping, rows_done
 
 
 #: Safety factor of the numerical floor of the relaxation time (see :func:`_relaxed_creep`):
@@ -227,15 +287,16 @@ def wheel_contact_trig(
     centre_y = wheelset_state[L.WS_LATERAL]
     centre_z = r0 + wheelset_state[L.WS_VERTICAL]
     relaxing = contact_params[L.CP_RELAXATION] > 0.5 and relax[L.RELAX_DT] > 0.0
+    mapping, with_slot = _slots_of_patches(patch, creep_state)
+    slots_used = 0
     in_contact = 0
     for k in range(L.MAX_PATCHES):
         for f in range(L.GEOMETRY_SIZE, L.PATCH_SIZE):
             patch[k, f] = 0.0
-        previous = creep_state[k]
-        if patch[k, L.IN_SEARCH] < 0.5 or patch[k, L.GAP] >= 0.0:
-            for f in range(L.CREEP_STATE_SIZE):
-                previous[f] = 0.0
+        if not with_slot & (1 << k):
             continue
+        slot = (mapping >> (8 * k)) & 0xFF
+        previous = creep_state[slot]
         angle = patch[k, L.CONTACT_ANGLE]
         cos_angle = math.cos(angle)
         sin_angle = math.sin(angle)
@@ -250,10 +311,9 @@ def wheel_contact_trig(
             contact_params[L.CP_PAPER_G],
         )
         if not normal_force > 0.0:
-            for f in range(L.CREEP_STATE_SIZE):
-                previous[f] = 0.0
             continue
         in_contact += 1
+        slots_used |= 1 << slot
         rx = patch[k, L.OFFSET_X]
         ry = patch[k, L.OFFSET_Y]
         rz = patch[k, L.OFFSET_Z]
@@ -316,6 +376,8 @@ def wheel_contact_trig(
         previous[L.CREEP_STATE_FX] = fx
         previous[L.CREEP_STATE_FY] = fy
         previous[L.CREEP_STATE_MZ] = mz
+        previous[L.CREEP_STATE_ACTIVE] = 1.0
+        previous[L.CREEP_STATE_WHEEL_LATERAL] = patch[k, L.WHEEL_LATERAL]
         force_x = fx
         force_y = fy * e2y + normal_force * e3y
         force_z = fy * e2z + normal_force * e3z
@@ -341,4 +403,8 @@ def wheel_contact_trig(
         load[L.LOAD_MX] += ry * force_z - rz * force_y
         load[L.LOAD_MY] += rz * force_x - rx * force_z + mz * e3y
         load[L.LOAD_MZ] += rx * force_y - ry * force_x + mz * e3z
+    for slot in range(L.MAX_PATCHES):  # a slot whose patch left contact starts again from none
+        if not slots_used & (1 << slot):
+            for f in range(L.CREEP_STATE_SIZE):
+                creep_state[slot, f] = 0.0
     return in_contact

@@ -124,12 +124,20 @@ def wheelset_contact(
         out[WO_LATERAL_FORCE] = load[CL.LOAD_FY]
         out[WO_VERTICAL_FORCE] = load[CL.LOAD_FZ]
         out[WO_LONGITUDINAL_FORCE] = load[CL.LOAD_FX]
-        n_total = work_patch[0, CL.NORMAL_FORCE] + work_patch[1, CL.NORMAL_FORCE]
+        n_total = 0.0
+        n_flange = 0.0
+        k_main = 0
+        for k in range(CL.MAX_PATCHES):
+            n_k = work_patch[k, CL.NORMAL_FORCE]
+            n_total += n_k
+            if work_patch[k, CL.FLANGE_ZONE] > 0.5:
+                n_flange += n_k
+            if n_k > work_patch[k_main, CL.NORMAL_FORCE]:
+                k_main = k
         out[WO_NORMAL_FORCE] = n_total
-        k_main = 0 if work_patch[0, CL.NORMAL_FORCE] >= work_patch[1, CL.NORMAL_FORCE] else 1
         out[WO_CONTACT_ANGLE] = work_patch[k_main, CL.CONTACT_ANGLE]
         out[WO_PATCHES] = n_contact
-        out[WO_FLANGE_FORCE] = work_patch[CL.PATCH_FLANGE, CL.NORMAL_FORCE]
+        out[WO_FLANGE_FORCE] = n_flange
         # Reaction on the rail: minus the patch forces; moment about the torsion axis.
         moment = 0.0
         for k in range(CL.MAX_PATCHES):
