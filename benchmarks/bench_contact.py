@@ -7,12 +7,18 @@ point moves over the tread (and across the S1002/UIC60 jump) as in a hunting run
 (first call, cache cleared for this process by a private NUMBA_CACHE_DIR) is reported apart.
 Target (issue 2): at least 500 000 evaluations per second on one core.
 
-    python benchmarks/bench_contact.py [--evaluations N]
+Then the contact search alone against the one of commit 0f715cb (loaded from git, timed in the
+same process on the same states): the geometry of the 8 wheels of a car per time step, on the
+sweep above and on states recorded from passive hunting at 400 km/h on the three track models
+(tests/physics/data/hunting_contact_states.npz). Target (issue 12): at most half of 0f715cb's.
+
+    python benchmarks/bench_contact.py [--evaluations N] [--baseline COMMIT]
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import tempfile
@@ -25,8 +31,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 from _common import table, write  # noqa: E402
+from _legacy import legacy_module  # noqa: E402
 
 from vtenv._jit import njit  # noqa: E402
+from vtenv.physics.contact import geometry  # noqa: E402
 from vtenv.physics.contact import layout as L  # noqa: E402
 from vtenv.physics.contact.geometry import wheel_rail_geometry  # noqa: E402
 from vtenv.physics.contact.kalker import KALKER_TABLE  # noqa: E402
@@ -35,6 +43,11 @@ from vtenv.physics.contact.pair import mount  # noqa: E402
 from vtenv.physics.contact.wheel import wheel_contact  # noqa: E402
 
 TARGET = 500_000.0
+SEARCH_TARGET = 0.5  # issue 12: the 8 wheels' geometry in at most half the baseline's time
+BASELINE = "0f715cb"
+HUNTING_STATES = (
+    Path(__file__).resolve().parents[1] / "tests/physics/data/hunting_contact_states.npz"
+)
 
 
 @njit
@@ -62,6 +75,75 @@ def _sweep_geometry(n, states, wheel, wheel_meta, rail, rail_meta):
                             0.0, 0.0, 0.0, wheel, wheel_meta, rail, rail_meta, patch)  # fmt: skip
         checksum += patch[0, L.GAP]
     return checksum
+
+
+def _step_sweep(kernel, work_size):
+    """A jitted loop: the geometry of ``states`` (rows of 7: lateral, vertical, roll, yaw, rail
+    lateral, vertical, roll; alternately left and right wheels) through ``kernel``, the
+    vehicle's entry (cos and sin given, a work array)."""
+
+    @njit(cache=False)
+    def sweep(n, states, sides, wheel, wheel_meta, rail, rail_meta):
+        patch = np.zeros((L.MAX_PATCHES, L.PATCH_SIZE))
+        work = np.empty(work_size)
+        checksum = 0.0
+        m = states.shape[0]
+        for k in range(n):
+            s = states[k % m]
+            kernel(sides[k % m], s[0], s[1], math.cos(s[2]), math.sin(s[2]), math.cos(s[3]),
+                   math.sin(s[3]), s[4], s[5], s[6], wheel, wheel_meta, rail, rail_meta, patch,
+                   work)  # fmt: skip
+            checksum += patch[0, L.GAP]
+        return checksum
+
+    return sweep
+
+
+def search_speed(pair, baseline: str, n: int) -> list[dict]:
+    """Today's search and the baseline's, alternately timed (best of 5) on the same states."""
+    old = legacy_module(baseline, "vtenv/physics/contact/geometry.py",
+                        {"PATCH_TREAD": 0, "PATCH_FLANGE": 1})  # fmt: skip
+    kernels = {
+        baseline: (old.wheel_rail_geometry_trig, old.SCAN_WORK_SIZE),
+        "this tree": (geometry.wheel_rail_geometry_trig, geometry.SCAN_WORK_SIZE),
+    }
+    sweep_states = hunting_states()
+    sets = {"sweep +-6 mm (above)": (
+        np.column_stack([sweep_states[:, :4], np.zeros((sweep_states.shape[0], 3))]),
+        np.where(np.arange(sweep_states.shape[0]) % 2 == 0, 1.0, -1.0))}  # fmt: skip
+    with np.load(HUNTING_STATES) as data:
+        for track in ("rigid", "lumped", "flexible"):
+            left, right = data[f"{track}/left"], data[f"{track}/right"]
+            states = np.empty((left.shape[0] + right.shape[0], 7))
+            states[0::2], states[1::2] = left, right
+            sides = np.where(np.arange(states.shape[0]) % 2 == 0, 1.0, -1.0)
+            sets[f"hunting 400 km/h, {track} track (recorded)"] = (states, sides)
+    arrays = (pair.wheel_table, pair.wheel_meta, pair.rail_table, pair.rail_meta)
+    rows = []
+    for label, (states, sides) in sets.items():
+        sweeps = {name: _step_sweep(*kernel) for name, kernel in kernels.items()}
+        compile_s = {}
+        for name, sweep in sweeps.items():
+            start = time.perf_counter()
+            sweep(10, states, sides, *arrays)
+            compile_s[name] = time.perf_counter() - start
+        best = dict.fromkeys(sweeps, float("inf"))
+        for _ in range(5):  # alternate, so that a slow minute hurts both alike
+            for name, sweep in sweeps.items():
+                start = time.perf_counter()
+                sweep(n, states, sides, *arrays)
+                best[name] = min(best[name], time.perf_counter() - start)
+        per_step = {name: 8.0 * best[name] / n * 1e6 for name in sweeps}
+        ratio = per_step["this tree"] / per_step[baseline]
+        rows.append({
+            "states": label,
+            "baseline_us_per_step": per_step[baseline],
+            "us_per_step": per_step["this tree"],
+            "ratio": ratio,
+            "meets": ratio <= SEARCH_TARGET,
+            "compile_s": compile_s["this tree"],
+        })  # fmt: skip
+    return rows
 
 
 def hunting_states(count: int = 4096) -> np.ndarray:
@@ -95,6 +177,7 @@ def measure(label, run, n):
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--evaluations", type=int, default=400_000)
+    parser.add_argument("--baseline", default=BASELINE, help="commit to time the search against")
     args = parser.parse_args()
     start = time.perf_counter()
     pair = mount("S1002", "UIC60", "1/40", nominal_radius=0.46)
@@ -123,8 +206,17 @@ def main() -> int:
     default = rows[1]
     verdict = "meets" if default["per_second"] >= TARGET else "MISSES"
     print(f"default model: {default['per_second']:,.0f}/s, {verdict} the {TARGET:,.0f}/s target")
+    search = search_speed(pair, args.baseline, args.evaluations)
+    print(f"\nContact search, 8 wheels per time step: this tree against {args.baseline}")
+    print(table(search, [("states", "states", "s"), ("baseline_us_per_step", args.baseline + " us",
+                         ".2f"), ("us_per_step", "now us", ".2f"), ("ratio", "ratio", ".2f"),
+                         ("compile_s", "compile s", ".2f")]))  # fmt: skip
+    worst = max(row["ratio"] for row in search)
+    verdict = "meets" if worst <= SEARCH_TARGET else "MISSES"
+    print(f"worst ratio {worst:.2f}: {verdict} the target of {SEARCH_TARGET} (issue 12)")
     path = write("contact", {"target_per_second": TARGET, "pair_setup_s": setup_s,
-                             "cases": rows})  # fmt: skip
+                             "cases": rows, "search_baseline": args.baseline,
+                             "search_target_ratio": SEARCH_TARGET, "search": search})  # fmt: skip
     print(f"written {path}")
     return 0
 
