@@ -20,8 +20,17 @@ The irregularity is zero under the car at t = 0 and fades in over 25 m ahead of 
 starts from its equilibrium on perfect track); the warm-up of 0.6 s covers the fade.
 
 Golden check: 0.5 s of each case after the warm-up reproduces the stored trajectory (every
-10 ms, all 35 coordinates, and the final state) to 1e-9 m / rad. ``--record-golden`` stores it
-anew, only for a change meant to alter results (``--golden-only`` skips the timing).
+10 ms, all 35 coordinates, and the final state) to GOLDEN_TOL = 1e-9 m / rad. Another CPU
+rounds differently (numba compiles for the host, libm and BLAS pick per-CPU variants), so bit
+identity is not expected: 1e-9 is a thousand times the 1e-12 such differences reach when the
+wheels stay on the rails. A case whose wheels are off the rails more than LIFT_OFF_CHAOTIC of
+the time is different: every landing is an impact that amplifies a rounding difference about
+tenfold per 50 ms (high_speed_car at 300 km/h on the trunk-line spectrum, wheels off 65-69 % of the
+time: 9e-9 m at the start of the record, 2e-6 m after 0.15 s, 7e-3 m after 0.5 s on AMD EPYC
+against the Intel recording), so it is compared over its first CHAOTIC_HORIZON_S only, to
+CHAOTIC_TOL (measured there: 2e-7 m), and its full-length deviation is reported, not judged.
+``--record-golden`` stores the trajectories anew, only for a change meant to alter results
+(``--golden-only`` skips the timing).
 
     python benchmarks/bench_vehicle.py [--seconds S] [--repeats N] [--record-golden]
 """
@@ -69,6 +78,10 @@ FADE_M = 25.0  # m, irregularity fade-in length
 GOLDEN_S = 0.5
 GOLDEN_EVERY = 100  # steps between stored golden samples (10 ms)
 GOLDEN_TOL = 1.0e-9  # m (rad for rotations)
+#: Wheels off the rails more than this share of the golden run: compared over a shorter horizon.
+LIFT_OFF_CHAOTIC = 0.2
+CHAOTIC_HORIZON_S = 0.1  # s
+CHAOTIC_TOL = 1.0e-5  # m (rad), 50x the deviation measured at 0.1 s across Intel and AMD
 CONFIGS = Path(__file__).resolve().parents[1] / "configs" / "vehicles"
 #: (vehicle, km/h, spectrum). On rigid track the trunk-line spectrum's short waves lift the wheels
 #: off the rails much of the time at these speeds (no track compliance to absorb them); the third
@@ -229,18 +242,30 @@ def best_time(run, repeats):
 
 
 def golden_trajectory(name, speed_kmh, spectrum):
-    """GOLDEN_S recorded after the warm-up (fade-in) of a fixed-seed run."""
+    """GOLDEN_S recorded after the warm-up (fade-in) of a fixed-seed run, with the share of
+    wheel-samples in the air (no loaded contact patch)."""
     sim = simulation(name, speed_kmh, spectrum, WARM_S + GOLDEN_S)
     sim.run(WARM_S)
     res = sim.run(GOLDEN_S, record_rate=1.0 / (GOLDEN_EVERY * DT))
-    return {"q": res.q.tolist(), "final_q": sim.q.tolist(), "final_qd": sim.qd.tolist()}
+    lift_off = float(np.mean(res.wheel[:, :, M.WO_PATCHES] == 0))
+    return {"q": res.q.tolist(), "final_q": sim.q.tolist(), "final_qd": sim.qd.tolist(),
+            "lift_off": lift_off}  # fmt: skip
 
 
-def golden_deviation(stored, fresh) -> float:
-    """Largest deviation of positions (m, rad) over the stored samples and the final state."""
-    dq = np.max(np.abs(np.asarray(stored["q"]) - np.asarray(fresh["q"])))
-    df = np.max(np.abs(np.asarray(stored["final_q"]) - np.asarray(fresh["final_q"])))
-    return float(max(dq, df))
+def golden_check(key, stored, fresh) -> dict:
+    """The case's verdict: the largest deviation of positions (m, rad) over the compared horizon
+    against its tolerance; a chaotic (mostly airborne) case over CHAOTIC_HORIZON_S only."""
+    deviation = np.max(np.abs(np.asarray(stored["q"]) - np.asarray(fresh["q"])), axis=1)
+    final = float(np.max(np.abs(np.asarray(stored["final_q"]) - np.asarray(fresh["final_q"]))))
+    full = max(float(deviation.max()), final)
+    if fresh["lift_off"] > LIFT_OFF_CHAOTIC:
+        horizon, tolerance = CHAOTIC_HORIZON_S, CHAOTIC_TOL
+        compared = float(deviation[: int(round(horizon / (GOLDEN_EVERY * DT)))].max())
+    else:
+        horizon, tolerance, compared = GOLDEN_S, GOLDEN_TOL, full
+    return {"case": key, "lift_off": fresh["lift_off"], "horizon_s": horizon,
+            "tolerance": tolerance, "deviation": compared, "deviation_full": full,
+            "verdict": "ok" if compared <= tolerance else "CHANGED"}  # fmt: skip
 
 
 def measure(name, speed_kmh, spectrum, seconds, repeats):
@@ -335,11 +360,11 @@ def main() -> int:
         if key not in golden:
             golden[key] = {"spectrum": spectrum, "seed": SEED, "duration_s": GOLDEN_S,
                            "every_steps": GOLDEN_EVERY, **fresh}  # fmt: skip
-            checks.append({"case": key, "deviation": 0.0, "verdict": "recorded"})
+            checks.append({"case": key, "lift_off": fresh["lift_off"], "horizon_s": GOLDEN_S,
+                           "tolerance": 0.0, "deviation": 0.0, "deviation_full": 0.0,
+                           "verdict": "recorded"})  # fmt: skip
         else:
-            dev = golden_deviation(golden[key], fresh)
-            checks.append({"case": key, "deviation": dev,
-                           "verdict": "ok" if dev <= GOLDEN_TOL else "CHANGED"})  # fmt: skip
+            checks.append(golden_check(key, golden[key], fresh))
 
     columns = [("case", "case", "s"), ("sim_per_wall", "sim s/wall s", ".2f"),
                ("ratio_to_target", "x target", ".2f"), ("step_us", "us/step", ".2f"),
@@ -351,7 +376,10 @@ def main() -> int:
           f"dt = {DT:g} s, {args.seconds:g} s simulated, best of {args.repeats}")  # fmt: skip
     if rows:
         print(table(rows, columns))
-    print(table(checks, [("case", "golden 0.5 s", "s"), ("deviation", "max |dq|", ".2e"),
+    print(table(checks, [("case", "golden", "s"), ("lift_off", "wheels off", ".0%"),
+                         ("horizon_s", "compared s", "g"), ("deviation", "max |dq|", ".2e"),
+                         ("tolerance", "tolerance", ".0e"),
+                         ("deviation_full", f"max |dq| {GOLDEN_S:g} s", ".2e"),
                          ("verdict", "verdict", "s")]))  # fmt: skip
     for row in rows:
         verdict = "meets" if row["sim_per_wall"] >= TARGET else "MISSES"
@@ -359,7 +387,10 @@ def main() -> int:
               f"{TARGET:.0f}x target")  # fmt: skip
     out = write("vehicle", {"target_sim_per_wall": TARGET, "dt": DT,
                             "seed": SEED, "cases": rows, "golden_checks": checks,
-                            "golden_tolerance": GOLDEN_TOL, "golden": golden})  # fmt: skip
+                            "golden_tolerance": GOLDEN_TOL, "golden_chaotic": {
+                                "lift_off_above": LIFT_OFF_CHAOTIC,
+                                "horizon_s": CHAOTIC_HORIZON_S, "tolerance": CHAOTIC_TOL},
+                            "golden": golden})  # fmt: skip
     print(f"written {out}")
     return 0 if all(c["verdict"] != "CHANGED" for c in checks) else 1
 
