@@ -278,8 +278,21 @@ def compute_contact(job: ContactJob) -> ContactResult:
         raise InputError("--wheel", job.wheel, _with_hint(exc, _WHEEL_HINT)) from None
     try:
         rail_profile = P.load_rail(job.rail, job.inclination)
+    except P.InclinedSectionError as exc:
+        raise InputError(
+            "--inclination",
+            job.inclination,
+            f"--rail {job.rail} is a section already inclined "
+            f"{_inclination_text(exc.inclination)} (its head is symmetric about an axis tilted "
+            f"{exc.inclination:.4f} rad), so it would be mounted at "
+            f"{_inclination_text(exc.inclination + inclination_rad)}; expected --inclination 0 "
+            "to take the file as it is, or an upright section",
+        ) from None
     except (P.ProfileError, OSError, ValueError) as exc:
         raise InputError("--rail", job.rail, _with_hint(exc, _RAIL_HINT)) from None
+    if Path(job.rail).is_file():  # the section's own inclination is part of the mounted one
+        own = P.section_inclination(P.load_rail(job.rail, 0))
+        inclination_rad += own if abs(own) >= P.UPRIGHT_TOLERANCE else 0.0
     try:
         pair = mount(
             wheel_profile,
@@ -392,10 +405,14 @@ def _conicity_csv(result: ContactResult) -> bytes:
     return buffer.getvalue().encode()
 
 
-def _pair_label(job: ContactJob, inclination_rad: float) -> str:
+def _inclination_text(inclination_rad: float) -> str:
     tangent = math.tan(inclination_rad)
-    inclination = "upright" if tangent == 0 else f"1:{1 / tangent:.4g}"
-    return f"{job.wheel} on {job.rail} {inclination}"
+    return "upright" if tangent == 0 else f"1:{1 / tangent:.3g}"
+
+
+def _pair_label(job: ContactJob, inclination_rad: float) -> str:
+    """The pair with the inclination it is mounted at (a rail file's own included)."""
+    return f"{job.wheel} on {job.rail} {_inclination_text(inclination_rad)}"
 
 
 def contact_summary(result: ContactResult, command: list[str], extra: dict | None = None) -> dict:
@@ -412,7 +429,7 @@ def contact_summary(result: ContactResult, command: list[str], extra: dict | Non
         "rail": job.rail,
         "rail_source": getattr(result.rail_profile, "source", ""),
         "inclination": job.inclination,
-        "inclination_rad": result.inclination_rad,
+        "inclination_rad": result.inclination_rad,  # as mounted: a rail file's own included
         "gauge_m": job.gauge,
         "back_to_back_m": job.back_to_back,
         "radius_m": job.radius,
@@ -1271,7 +1288,9 @@ def resolve_vehicle(spec: str):
 
 
 def _speed(text: str) -> float:
-    return _number(text, 0.0, 2000.0, "a speed in km/h, positive and at most 2000")
+    from vtenv.config.scenario import MAX_SPEED_KMH
+
+    return _number(text, 0.0, MAX_SPEED_KMH, f"a speed in km/h, 0 < v <= {MAX_SPEED_KMH:g}")
 
 
 def _cmd_critical_speed(args: argparse.Namespace, command: list[str]) -> int:
@@ -1870,7 +1889,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    # `python -m vtenv.cli` runs this file as __main__: take main (and with it InputError, which
+    # the agents' commands raise from vtenv.cli) from the imported module, as the script does
+    from vtenv.cli import main as _main
+
+    sys.exit(_main())
 
 
 __all__ = [

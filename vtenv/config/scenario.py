@@ -27,6 +27,9 @@ VEHICLE_DIR = CONFIG_DIR / "vehicles"
 SCENARIO_DIR = CONFIG_DIR / "scenarios"
 
 TRACK_MODELS = ("rigid", "lumped", "flexible")
+#: Largest forward speed accepted (km/h): above the wheel-on-rail record (574.8 km/h, TGV V150,
+#: 2007); the models' data (creep, suspension, aerodynamics left out) are not meant beyond it.
+MAX_SPEED_KMH = 600.0
 #: The irregularity lead-in (m): zero up to this far ahead of the front wheelset at t = 0, then
 #: faded in over IRREGULARITY_FADE_M, because the car starts in equilibrium on perfect track.
 IRREGULARITY_LEAD_M = 2.0
@@ -146,7 +149,7 @@ class Scenario:
     |---|---|---|---|
     | name | - | - | scenario name (output folder, plots) |
     | vehicle | - | - | built-in vehicle (configs/vehicles) or a path to a vehicle YAML |
-    | speed_kmh | km/h | - | forward speed, > 0 |
+    | speed_kmh | km/h | - | forward speed, 0 < v <= 600 (MAX_SPEED_KMH) |
     | duration_s | s | - | simulated time |
     | description | - | "" | free text |
     | vehicle_overrides | - | none | keys of the vehicle YAML to replace (nested mappings merge) |
@@ -170,7 +173,7 @@ class Scenario:
     base_dir: str = field(default=".", compare=False)
 
     def __post_init__(self):
-        finite_positive("speed_kmh", self.speed_kmh)
+        check_speed("speed_kmh", self.speed_kmh)
         finite_positive("duration_s", self.duration_s)
         finite_positive("record_rate_hz", self.record_rate_hz)
         if not (0.0 < self.dt_s <= 1.0e-3):
@@ -209,6 +212,15 @@ class Scenario:
         data = dataclasses.asdict(self)
         data.pop("base_dir")
         return _plain(data)
+
+
+def check_speed(path: str, value: float) -> None:
+    """0 < ``value`` <= MAX_SPEED_KMH (km/h), else ValueError naming ``path``."""
+    if not (isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+            and 0.0 < value <= MAX_SPEED_KMH):  # fmt: skip
+        raise ValueError(
+            f"{path} = {value!r}: expected a speed in km/h, 0 < v <= {MAX_SPEED_KMH:g}"
+        )
 
 
 def _plain(value):
@@ -260,9 +272,52 @@ def load_scenario(path: str | Path) -> Scenario:
     return scenario
 
 
+def _profile_field(scenario: Scenario, key: str) -> str:
+    """Where a vehicle's profile key was set: the scenario's override or the vehicle file."""
+    if key in (scenario.vehicle_overrides or {}):
+        return f"vehicle_overrides.{key}"
+    return f"vehicle {scenario.vehicle!r}: {key}"
+
+
+def check_profiles(scenario: Scenario, vehicle) -> None:
+    """Load the vehicle's wheel and rail profiles (as the run will), naming the field that gave a
+    missing or unreadable one, so that a bad profile stops the run before anything is written."""
+    from vtenv.physics import profiles as P
+
+    def expected(key, value, builtins, error):
+        if isinstance(error, OSError) or "not a file and not a built-in" in str(error):
+            return ValueError(
+                f"{_profile_field(scenario, key)} = {value!r}: expected an existing profile "
+                f"file or a built-in name ({', '.join(builtins)})"
+            )
+        return ValueError(f"{_profile_field(scenario, key)} = {value!r}: {error}")
+
+    try:
+        P.load_wheel(vehicle.wheel_profile)
+    except (P.ProfileError, OSError) as error:
+        raise expected("wheel_profile", vehicle.wheel_profile, P.BUILTIN_WHEELS, error) from None
+    try:
+        P.parse_inclination(vehicle.rail_inclination)
+    except P.ProfileError as error:
+        raise ValueError(
+            f"{_profile_field(scenario, 'rail_inclination')} = {vehicle.rail_inclination!r}: "
+            f"{error}"
+        ) from None
+    try:
+        P.load_rail(vehicle.rail_profile, vehicle.rail_inclination)
+    except P.InclinedSectionError as error:
+        raise ValueError(
+            f"{_profile_field(scenario, 'rail_inclination')} = {vehicle.rail_inclination!r}: "
+            f"{error}"
+        ) from None
+    except (P.ProfileError, OSError) as error:
+        raise expected("rail_profile", vehicle.rail_profile, P.BUILTIN_RAILS, error) from None
+
+
 def validate(scenario: Scenario) -> None:
     """Checks that need the vehicle and the track together (before anything runs)."""
     vehicle = scenario.vehicle_params()
+    check_profiles(scenario, vehicle)
     design = scenario.track.design_geometry()
     first, last = scenario.run_length(vehicle)
     if design is not None and (first < 0.0 or last > design.length):

@@ -62,6 +62,8 @@ __all__ = [
     "flange_back_lateral",
     "gauge_point_lateral",
     "incline_rail",
+    "InclinedSectionError",
+    "section_inclination",
     "lma_wheel",
     "load_rail",
     "load_wheel",
@@ -853,6 +855,71 @@ def _rotate(lateral: np.ndarray, height: np.ndarray, angle: float):
     return c * lateral - s * height, s * lateral + c * height
 
 
+#: Depths below the top of the head (m) whose horizontal chords measure its axis of symmetry: the
+#: crown and the upper head flanks of a Vignole rail (UIC60's gauge point is 14 mm down).
+_SYMMETRY_DEPTHS = np.linspace(1.0e-3, 14.0e-3, 27)
+UPRIGHT_TOLERANCE = math.atan(1.0 / 200.0)
+"""A rail file whose head is symmetric about an axis tilted less than this (rad) is upright."""
+
+
+class InclinedSectionError(ProfileError):
+    """A rail file that is already inclined, given an inclination again (``inclination`` rad:
+    the file's own)."""
+
+    def __init__(self, message: str, inclination: float):
+        super().__init__(message)
+        self.inclination = inclination
+
+
+def _chord_midpoints(lateral: np.ndarray, height: np.ndarray, angle: float) -> np.ndarray | None:
+    """Midpoints (m) of the head's horizontal chords at _SYMMETRY_DEPTHS below its top, the
+    section first rotated by ``-angle``; None when the section does not reach that deep."""
+    y, z = _rotate(lateral, height, -angle)
+    z = z - z.max()
+    top = int(np.argmax(z))
+    mids = np.empty(_SYMMETRY_DEPTHS.size)
+    for k, depth in enumerate(_SYMMETRY_DEPTHS):
+        below = np.flatnonzero(z < -depth)
+        left, right = below[below < top], below[below > top]
+        if left.size == 0 or right.size == 0:
+            return None
+        i, j = left[-1], right[0]  # the first points below the chord on either side of the top
+        y_left = np.interp(-depth, [z[i], z[i + 1]], [y[i], y[i + 1]])
+        y_right = np.interp(-depth, [z[j], z[j - 1]], [y[j], y[j - 1]])
+        mids[k] = 0.5 * (y_left + y_right)
+    return mids
+
+
+def section_inclination(profile: Profile) -> float:
+    """The inclination (rad, positive inwards as :func:`incline_rail`) already in a rail section.
+
+    An upright rail head is symmetric: its horizontal chords have one midpoint at every depth.
+    This is the rotation that, undone, makes the top 14 mm of the head most nearly so (the
+    spread of the chord midpoints least): 1:40.0 for the benchmark's MBench_UIC60_v3.prr, 0 to
+    1e-6 rad for the upright UIC60. 0.0 for a section too shallow to tell. A circular crown
+    (``crowned:<radius>``) is symmetric at any inclination, so it always reads as upright.
+    """
+    from scipy.optimize import minimize_scalar
+
+    lateral, height = np.asarray(profile.lateral), np.asarray(profile.height)
+
+    def spread(angle: float) -> float:
+        mids = _chord_midpoints(lateral, height, angle)
+        return math.inf if mids is None else float(np.std(mids))
+
+    if not math.isfinite(spread(0.0)):
+        return 0.0
+    limit = math.atan(MAX_INCLINATION)
+    best = minimize_scalar(spread, bounds=(-limit, limit), method="bounded",
+                           options={"xatol": 1e-7})  # fmt: skip
+    return float(best.x) if math.isfinite(best.fun) else 0.0
+
+
+def _inclination_text(angle: float) -> str:
+    tangent = math.tan(angle)
+    return "upright" if abs(angle) < UPRIGHT_TOLERANCE else f"1:{1.0 / tangent:.3g}"
+
+
 def incline_rail(profile: Profile, angle: float, *, name: str | None = None) -> Profile:
     """The rail section ``profile`` (upright) inclined by ``angle`` (rad) towards the track centre.
 
@@ -1307,8 +1374,11 @@ def load_rail(spec: str | os.PathLike, inclination: str | float) -> Profile:
     """A rail profile by built-in name (UIC60, crowned:<radius>) or file path, mounted inclined.
 
     ``inclination``: see :func:`parse_inclination` (e.g. "1/40"). UIC60 is rotated from its
-    upright section (:func:`uic60_upright`); a file is taken as an upright section and inclined
-    (pass 0 for a file that is already inclined, like the benchmark's .prr).
+    upright section (:func:`uic60_upright`); a file is an upright section to be inclined, or one
+    already inclined (like the benchmark's MBench_UIC60_v3.prr, at 1:40) to be taken as it is
+    with inclination 0: an inclined file with a non-zero inclination raises
+    :class:`InclinedSectionError` (:func:`section_inclination` tells them apart), since
+    inclining it again would mount it at the sum of both.
     """
     angle = parse_inclination(inclination)
     text = os.fspath(spec).strip()
@@ -1321,7 +1391,19 @@ def load_rail(spec: str | os.PathLike, inclination: str | float) -> Profile:
             return crowned_rail(radius, math.tan(angle))
     if Path(text).is_file():
         profile = _read_file(text, "rail")
-        return incline_rail(profile, angle) if angle else profile
+        if not angle:
+            return profile
+        own = section_inclination(profile)
+        if abs(own) >= UPRIGHT_TOLERANCE:
+            raise InclinedSectionError(
+                f"rail profile file {text} is already inclined {_inclination_text(own)} (its "
+                f"head is symmetric about an axis tilted {own:.4f} rad); inclining it "
+                f"{_inclination_text(angle)} again would mount it at "
+                f"{_inclination_text(own + angle)}: expected inclination 0 to take the file as "
+                "it is, or an upright section",
+                own,
+            )
+        return incline_rail(profile, angle)
     if _looks_like_path(spec):
         raise FileNotFoundError(f"rail profile file not found: {text}")
     raise ProfileError(
