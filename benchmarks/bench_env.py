@@ -182,7 +182,7 @@ def main() -> int:
                ("per_vehicle_vs_single", "x single", ".2f"),
                ("single_same_window_steps_per_second", "single, same window", ",.1f")]  # fmt: skip
     print(f"{ENV_ID}: {u.scenario.name}, {u.episode_speed * 3.6:.0f} km/h, default track "
-          f"{u.config.track}, control {control_hz:g} Hz, actuators "
+          f"{u.scenario.track.model}, control {control_hz:g} Hz, actuators "
           f"{u.config.actuator_update_hz:g} Hz, dt {u.dt:g} s; best of {args.repeats}")  # fmt: skip
     print(f"compile: first make+reset+step {compile_s:.1f} s, first batched step "
           f"{batch_compile_s:.1f} s; warm make {make_s:.2f} s; make_vec "
@@ -193,7 +193,7 @@ def main() -> int:
     )
     print(table(rows, columns))
     path = write("env", {"env_id": ENV_ID, "scenario": u.scenario.name,
-                         "default_track": u.config.track, "control_rate_hz": control_hz,
+                         "default_track": u.scenario.track.model, "control_rate_hz": control_hz,
                          "actuator_update_hz": u.config.actuator_update_hz, "dt": u.dt,
                          "speed_kmh": u.episode_speed * 3.6, "seed": SEED,
                          "steps": args.steps, "warm_steps": args.warm, "repeats": args.repeats,

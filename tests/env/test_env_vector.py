@@ -55,7 +55,7 @@ def test_make_vec_builds_the_batched_env(venv):
     assert venv.single_action_space.shape == (4,) and venv.action_space.shape == (N, 4)
     assert venv.observation_space.shape == (N, 15)
     assert venv.observation_space.dtype == np.float32
-    assert venv.unwrapped.envs[0].config.track == "flexible"
+    assert venv.unwrapped.envs[0].scenario.track.model == "flexible"
 
 
 def test_every_car_is_a_single_env_bit_for_bit_across_autoreset(venv, singles):

@@ -20,10 +20,12 @@ from pathlib import Path
 from typing import Any
 
 from vtenv.config.scenario import (
+    MAX_SPEED_KMH,
     SCENARIO_DIR,
     TRACK_MODELS,
     IrregularityConfig,
     Scenario,
+    check_speed,
     load_scenario,
     validate,
 )
@@ -59,6 +61,16 @@ def _integer(key: str, value: Any, minimum: int = 0) -> int:
     return int(value)
 
 
+def check_seed(seed: Any, key: str = "reset seed") -> int | None:
+    """A reset seed as an int (None stays None); ValueError naming it otherwise. Checked before
+    an environment changes any state: numpy's SeedSequence and gymnasium take no negative seed."""
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise ValueError(f"{key} = {seed!r}: expected None or an integer >= 0")
+    return int(seed)
+
+
 def _pair(key: str, value: Any) -> tuple[float, float]:
     if isinstance(value, str) or not hasattr(value, "__len__") or len(value) != 2:
         raise ValueError(f"{key} = {value!r}: expected two numbers [low, high]")
@@ -76,8 +88,9 @@ class EnvConfig:
     |---|---|---|---|
     | scenario | - | "tangent_worn_wheels" | name (configs/scenarios) or path of a scenario |
     | vehicle | - | scen. | built-in vehicle name or vehicle YAML path |
-    | track | - | "flexible" | "flexible", "lumped", "rigid" (see the README's track coupling) |
-    | speed_kmh | km/h | scen. | fixed forward speed, > 0 |
+    | track | - | scen. | "flexible", "lumped", "rigid" (see the README's track coupling); |
+    |  |  |  | the default scenario's is "flexible" |
+    | speed_kmh | km/h | scen. | fixed forward speed, 0 < v <= 600 |
     | speed_range_kmh | km/h | none | [low, high], drawn uniformly per episode (reset seed) |
     | irregularity_spectrum | - | scen. | name in ``irregularity.SPECTRA``; "none": perfect track |
     | irregularity_scale | - | scen. | amplitude factor on the realisation (level) |
@@ -118,7 +131,7 @@ class EnvConfig:
 
     scenario: str = "tangent_worn_wheels"
     vehicle: str | None = None
-    track: str = "flexible"  # the issue's default: the coupled flexible 3-D track
+    track: str | None = None  # the scenario's track.model (the default scenario's: flexible)
     speed_kmh: float | None = None
     speed_range_kmh: tuple[float, float] | None = None
     irregularity_spectrum: str | None = None
@@ -194,17 +207,19 @@ class EnvConfig:
                 raise ValueError(f"{key} = {value!r}: expected text")
             if value is not None:
                 set_(key, str(value))
-        if self.track not in TRACK_MODELS:
+        if self.track is not None and self.track not in TRACK_MODELS:
             raise ValueError(f"track = {self.track!r}: expected one of {TRACK_MODELS}")
         if self.speed_kmh is not None and self.speed_range_kmh is not None:
             raise ValueError("give speed_kmh or speed_range_kmh, not both")
         if self.speed_kmh is not None:
             set_("speed_kmh", _number("speed_kmh", self.speed_kmh))
+            check_speed("speed_kmh", self.speed_kmh)
         if self.speed_range_kmh is not None:
             lo, hi = _pair("speed_range_kmh", self.speed_range_kmh)
-            if not (0.0 < lo <= hi):
+            if not (0.0 < lo <= hi <= MAX_SPEED_KMH):
                 raise ValueError(
-                    f"speed_range_kmh = {self.speed_range_kmh!r}: expected 0 < low <= high (km/h)"
+                    f"speed_range_kmh = {self.speed_range_kmh!r}: expected 0 < low <= high <= "
+                    f"{MAX_SPEED_KMH:g} (km/h)"
                 )
             set_("speed_range_kmh", (lo, hi))
         if self.irregularity_spectrum is not None and self.irregularity_spectrum != "none":
@@ -315,7 +330,9 @@ class EnvConfig:
             changes["record_rate_hz"] = 1.0 / self.dt_s
         if self.friction is not None:
             changes["contact"] = dataclasses.replace(scenario.contact, friction=self.friction)
-        track = dataclasses.replace(scenario.track, model=self.track)
+        track = scenario.track
+        if self.track is not None:
+            track = dataclasses.replace(track, model=self.track)
         if self.start_m is not None:
             track = dataclasses.replace(track, start_m=self.start_m)
         changes["track"] = track

@@ -31,4 +31,10 @@ def register_envs() -> None:
                 entry_point=ENTRY_POINT,
                 vector_entry_point=VECTOR_ENTRY_POINT,
                 kwargs=dict(kwargs),
+                # gymnasium's PassiveEnvChecker marks its first reset as checked before calling
+                # it: a first reset that raises (a bad seed, a ValueError by design) leaves the
+                # wrapper without its reset data, and the next valid step fails with a TypeError
+                # in the checker. The environment is checked by the tests instead (check_env,
+                # gymnasium's and SB3's, in tests/env/test_env_api.py).
+                disable_env_checker=True,
             )

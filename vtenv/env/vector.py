@@ -35,6 +35,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
+from vtenv.env.config import check_seed
 from vtenv.env.yaw_damper import _FRAME_LATERAL, _WHEELSET_LATERAL, YawDamperEnv
 from vtenv.physics.batch import SimulationBatch
 
@@ -44,9 +45,9 @@ def sub_env_seeds(seed, num_envs: int) -> list[int | None]:
     if seed is None:
         return [None] * num_envs
     if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
-        return [int(seed) + i for i in range(num_envs)]
-    if isinstance(seed, Sequence) and len(seed) == num_envs:
-        return [None if s is None else int(s) for s in seed]
+        return [check_seed(seed) + i for i in range(num_envs)]
+    if isinstance(seed, Sequence) and not isinstance(seed, str) and len(seed) == num_envs:
+        return [check_seed(s, f"seed[{i}]") for i, s in enumerate(seed)]
     raise ValueError(
         f"seed = {seed!r}: expected None, an integer or a list of {num_envs} seeds (one per "
         "sub-environment)"

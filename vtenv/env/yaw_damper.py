@@ -39,7 +39,7 @@ from gymnasium import spaces
 
 from vtenv.env import render as R
 from vtenv.env.actuator import Actuators
-from vtenv.env.config import EnvConfig
+from vtenv.env.config import EnvConfig, check_seed
 from vtenv.env.monitors import HuntingMonitor, SafetyMonitor
 from vtenv.env.sensors import OBS_BOUND, SensorModel
 from vtenv.metrics.hunting import HUNTING_THRESHOLD
@@ -244,9 +244,10 @@ class YawDamperEnv(gym.Env):
         self.sim.evaluate()
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+        seed = check_seed(seed)  # before any state changes, gymnasium's seeding included
         if options:
             raise ValueError(f"reset options {sorted(options)}: this environment takes none")
+        super().reset(seed=seed)
         if seed is not None:
             root = np.random.SeedSequence(seed)
         else:  # a fresh episode from the environment's generator (itself seeded once)

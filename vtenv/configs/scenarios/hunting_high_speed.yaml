@@ -19,7 +19,8 @@ speed_kmh: 440
 duration_s: 10.0
 record_rate_hz: 500
 track:
-  model: rigid
+  model: flexible               # the track vtenv/YawDamperHighSpeed-v0 runs by default (the
+                                # speed above was found on rigid track)
   design: tangent
 irregularity:
   spectrum: chinese_high_speed

@@ -26,7 +26,8 @@ speed_kmh: 400
 duration_s: 10.0
 record_rate_hz: 500
 track:
-  model: rigid
+  model: flexible               # the environment's default track (the speed was found on rigid
+                                # track; on the flexible one the passive car hunts too: vtenv/env/README.md)
   design: tangent
 irregularity:
   spectrum: chinese_high_speed
