@@ -76,7 +76,7 @@ def _controllers(args, env):
 
 def _prepare(args):
     """Validate --policy/--baseline/--episodes and build the shared environment."""
-    from agents.training import TrainedPolicy, make_env
+    from agents.training import PolicyFileError, TrainedPolicy, make_env
 
     InputError = _input_error()
     for name in args.baseline or []:
@@ -90,7 +90,7 @@ def _prepare(args):
     if args.policy:
         try:
             args.loaded_policy = TrainedPolicy(args.policy)
-        except (FileNotFoundError, ExperimentError) as error:
+        except (FileNotFoundError, ExperimentError, PolicyFileError) as error:
             raise InputError("--policy", args.policy, str(error)) from None
         args.policy_name = args.name or args.loaded_policy.experiment.algo
         if args.policy_name in (args.baseline or []):

@@ -28,6 +28,7 @@ import platform
 import shutil
 import sys
 import time
+import zipfile
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -106,6 +107,22 @@ def _git_dirty() -> bool | None:
 # ------------------------------------------------------------------------------------------------
 
 
+class PolicyFileError(ValueError):
+    """A policy directory whose files exist but cannot be loaded (truncated, corrupt)."""
+
+
+def _unreadable_zip(path: Path) -> str | None:
+    """Why ``path`` is not a complete zip archive (e.g. a truncated copy), or None."""
+    if not zipfile.is_zipfile(path):
+        return f"not a complete zip archive ({path.stat().st_size} bytes; truncated?)"
+    try:
+        with zipfile.ZipFile(path) as archive:
+            bad = archive.testzip()
+    except (zipfile.BadZipFile, OSError, EOFError) as error:
+        return f"a damaged zip archive ({error})"
+    return None if bad is None else f"a damaged zip archive (entry {bad!r} fails its CRC)"
+
+
 class TrainedPolicy:
     """A policy directory (model.zip, config.yaml, vecnormalize.pkl) with SB3's ``predict``.
 
@@ -129,12 +146,35 @@ class TrainedPolicy:
         raw.get("evaluation", {}).pop("seeds", None)
         self.experiment: Experiment = experiment_from_mapping(raw, str(directory / "config.yaml"))
         cls = algorithm_class(self.experiment.algo)
-        self.model = cls.load(directory / "model.zip", device=device)
+        model = directory / "model.zip"
+        unreadable = _unreadable_zip(model)
+        if unreadable:
+            raise PolicyFileError(
+                f"policy {str(directory)!r}: model.zip is {unreadable}; expected the model.zip "
+                "that vtenv train wrote (copy it again)"
+            )
+        try:
+            self.model = cls.load(model, device=device)
+        except (AssertionError, ValueError, KeyError, EOFError, OSError, RuntimeError,
+                zipfile.BadZipFile) as error:  # fmt: skip
+            # SB3 asserts on a zip without its data entry, torch raises on a damaged tensor file
+            reason = (str(error).splitlines() or ["-"])[0]
+            raise PolicyFileError(
+                f"policy {str(directory)!r}: model.zip is not a {self.experiment.algo} model SB3 "
+                f"can load ({type(error).__name__}: {reason}); expected the model.zip that vtenv "
+                "train wrote"
+            ) from None
         norm = directory / "vecnormalize.pkl"
         self.normalizer = None
         if norm.is_file():
-            with norm.open("rb") as fh:
-                self.normalizer = pickle.load(fh)  # VecNormalize without its venv
+            try:
+                with norm.open("rb") as fh:
+                    self.normalizer = pickle.load(fh)  # VecNormalize without its venv
+            except (pickle.UnpicklingError, EOFError, AttributeError, ImportError) as error:
+                raise PolicyFileError(
+                    f"policy {str(directory)!r}: vecnormalize.pkl cannot be read "
+                    f"({type(error).__name__}); expected the file that vtenv train wrote"
+                ) from None
             self.normalizer.training = False
         elif self.experiment.normalize is not None:
             raise FileNotFoundError(
