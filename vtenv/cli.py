@@ -10,9 +10,10 @@ that fails leaves its output directory untouched. Its outputs (``geometry.csv``,
 the ``summary.json`` it writes, together with the vtenv version and the exact command line.
 
 ``vtenv simulate`` validates the scenario completely before it runs (exit code 2, nothing
-written), writes its files only after a successful run, and on a diverging run exits with code 3
-writing only ``run.json`` (status "diverged" and the message). ``vtenv critical-speed`` is a
-thin front end to :func:`vtenv.analysis.critical_speed.critical_speed`.
+written), writes its files only after a successful run, and on a run that derails or diverges
+exits with code 3 writing only ``run.json`` (status "derailed" or "diverged" and the message).
+``vtenv critical-speed`` is a thin front end to
+:func:`vtenv.analysis.critical_speed.critical_speed`.
 """
 
 from __future__ import annotations
@@ -926,7 +927,8 @@ def _cmd_bench(args: argparse.Namespace, command: list[str]) -> int:
 # vtenv simulate: one scenario, its time histories, summary and plots
 # ------------------------------------------------------------------------------------------------
 
-#: Exit code of a run whose integration diverged (``SimulationDiverged``).
+#: Exit code of a run that stopped: derailed (``SimulationDerailed``) or diverged
+#: (``SimulationDiverged``).
 EXIT_DIVERGED = 3
 
 #: Fewest recorded samples a ``vtenv simulate`` run must have (its summary needs a record).
@@ -1201,7 +1203,7 @@ def _remove_stale(out: Path, keep) -> None:
 def _cmd_simulate(args: argparse.Namespace, command: list[str]) -> int:
     from vtenv.analysis.simulate import prepare_simulation
     from vtenv.analysis.summary import summarize
-    from vtenv.physics.simulator import SimulationDiverged
+    from vtenv.physics.simulator import SimulationDerailed, SimulationDiverged
 
     out = _check_out(args.out)
     prefix = f"{PROG} simulate"
@@ -1216,12 +1218,13 @@ def _cmd_simulate(args: argparse.Namespace, command: list[str]) -> int:
         results = sim.run(scenario.duration_s, record_rate=scenario.record_rate_hz, progress=bar)
     except SimulationDiverged as error:
         bar.close()
-        record = _run_record(command, scenario, args.scenario, "diverged", dict(notes))
+        status = "derailed" if isinstance(error, SimulationDerailed) else "diverged"
+        record = _run_record(command, scenario, args.scenario, status, dict(notes))
         record["error"] = str(error)
         record["files"] = ["run.json"]
         write_files(out, {"run.json": _json_bytes(record)})
         _remove_stale(out, ("run.json",))
-        print(f"{prefix}: diverged: {error} (wrote {out}/run.json only)", file=sys.stderr)
+        print(f"{prefix}: {status}: {error} (wrote {out}/run.json only)", file=sys.stderr)
         return EXIT_DIVERGED
     except ValueError as error:  # raised before the first step (e.g. irregularity too short)
         print(f"{prefix}: error: {error}", file=sys.stderr)
@@ -1432,8 +1435,9 @@ writes into DIR:
   wheelset_lateral.png, wheel_forces.png, derailment_quotient.png, accelerations.png
 
 Everything is validated first (scenario, vehicle, track length): bad input exits with code 2
-and a one-line message, writing nothing. A run that diverges exits with code 3 and writes only
-run.json (status "diverged" and the message). A run replaces the files of an earlier run in
+and a one-line message, writing nothing. A run that derails (a wheelset beyond its flange) or
+diverges exits with code 3 and writes only run.json (status "derailed" or "diverged" and the
+message). A run replaces the files of an earlier run in
 DIR (timeseries.csv is removed when --csv is not given)."""
 
 _SIMULATE_EPILOG = """\

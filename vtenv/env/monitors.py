@@ -49,7 +49,9 @@ from vtenv.physics.vehicle import layout as V
 #: +1 left, -1 right, in layout.WHEEL_NAMES order
 WHEEL_SIDE = np.array([1.0 if name.endswith("L") else -1.0 for name in V.WHEEL_NAMES])
 
-CAUSES = ("flange_climb", "derailment_quotient", "wheel_lift_off", "diverged")
+#: Termination causes (``info["termination"]``): the safety monitor's three, then the kernel's
+#: stops: "derailed" (a wheelset beyond its flange, SimulationDerailed) and "diverged".
+CAUSES = ("flange_climb", "derailment_quotient", "wheel_lift_off", "derailed", "diverged")
 
 #: np.nan_to_num's replacement of +-inf (the largest finite float64).
 _FLOAT_MAX = float(np.finfo(np.float64).max)

@@ -26,9 +26,10 @@ means over the step's actuator updates (samples), Q0 the static wheel load:
 | termination | -w on a step that terminates (safety or divergence), else 0 |
 
 Termination (``info["termination"]``, else None): ``flange_climb``, ``derailment_quotient``,
-``wheel_lift_off`` (see :mod:`~vtenv.env.monitors`) and ``diverged`` (the integration left the
-physical range: ``SimulationDiverged`` is caught, the last valid observation is returned and
-``info["termination_message"]`` says where). Truncation at ``episode_length_s``.
+``wheel_lift_off`` (see :mod:`~vtenv.env.monitors`), ``derailed`` (a wheelset beyond its flange,
+``SimulationDerailed``) and ``diverged`` (the integration left the physical range:
+``SimulationDiverged``); for these two the last valid observation is returned and
+``info["termination_message"]`` says when and where. Truncation at ``episode_length_s``.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ from vtenv.env.config import EnvConfig, check_seed
 from vtenv.env.monitors import HuntingMonitor, SafetyMonitor
 from vtenv.env.sensors import OBS_BOUND, SensorModel
 from vtenv.metrics.hunting import HUNTING_THRESHOLD
-from vtenv.physics.simulator import Simulation, SimulationDiverged
+from vtenv.physics.simulator import Simulation, SimulationDerailed, SimulationDiverged
 from vtenv.physics.solver import STATUS_DIVERGED, control_step
 from vtenv.physics.track import irregularity as IR
 from vtenv.physics.vehicle import layout as V
@@ -355,7 +356,8 @@ class YawDamperEnv(gym.Env):
         divergence ``error`` (or None)."""
         self._samples = int(updates)
         if error is not None:
-            self._cause, self._message = "diverged", str(error)
+            cause = "derailed" if isinstance(error, SimulationDerailed) else "diverged"
+            self._cause, self._message = cause, str(error)
 
     def _end_step(self):
         """Monitors, observation, reward and info of the step (the return of ``step``)."""
@@ -368,11 +370,12 @@ class YawDamperEnv(gym.Env):
             safety_cause, stats = self.safety.update(self._fy[:n], self._fz[:n])
             hunting, indicator = self.hunting.update(self._facc[:n])
             cause = cause or safety_cause
-        if cause != "diverged":
+        stopped = cause in ("derailed", "diverged")  # the kernel stopped inside the step
+        if not stopped:
             obs_now, clipped = self._measure()
             if not np.all(np.isfinite(obs_now)):
-                cause, message = "diverged", "non-finite observation"
-        if cause == "diverged":
+                cause, message, stopped = "diverged", "non-finite observation", True
+        if stopped:
             obs, clipped = self._last_obs.copy(), 0
         else:
             self._buffer.append(obs_now)

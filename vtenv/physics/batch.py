@@ -22,6 +22,7 @@ import numpy as np
 
 from vtenv.physics.simulator import Simulation, SimulationDiverged
 from vtenv.physics.solver import (
+    INFO_SIZE,
     STATUS_DIVERGED,
     TRACK_KINDS,
     control_step_batch,
@@ -97,7 +98,7 @@ class SimulationBatch:
         self._relax = first._relax
         self._work = first._work
         self.status = np.zeros(self.size, dtype=np.int64)
-        self.info = np.zeros((self.size, 3))
+        self.info = np.zeros((self.size, INFO_SIZE))
         self._step_counter = np.zeros(self.size, dtype=np.int64)
         self._start = np.zeros(self.size)
         self.updates = np.zeros(self.size, dtype=np.int64)

@@ -21,6 +21,10 @@ from vtenv.physics.contact.kalker import KALKER_TABLE
 from vtenv.physics.contact.model import ContactModel
 from vtenv.physics.contact.pair import WheelRailPair, mount
 from vtenv.physics.solver import (
+    DERAILMENT_LATERAL,
+    INFO_KIND,
+    INFO_SIZE,
+    KIND_DERAILED,
     STATUS_DIVERGED,
     TRACK_KINDS,
     integrate,
@@ -40,6 +44,24 @@ _QUANTITY = {V.LATERAL: "lateral displacement", V.VERTICAL: "vertical displaceme
 
 class SimulationDiverged(RuntimeError):
     """The integration left the physically meaningful range (time, body and quantity named)."""
+
+
+class SimulationDerailed(SimulationDiverged):
+    """A wheelset went beyond its flange (``solver.DERAILMENT_LATERAL``): a physical derailment,
+    not a numeric divergence. A SimulationDiverged, so that code catching that stops on it too."""
+
+
+def derailment(step: int, dt: float, start: float, speed: float, body_name: str,
+               value: float) -> SimulationDerailed:  # fmt: skip
+    """The error of a wheelset (``body_name``) stopped at lateral ``value`` (m) at ``step``."""
+    t = step * dt
+    rail = "left" if value > 0.0 else "right"
+    return SimulationDerailed(
+        f"simulation derailed at t = {t:.4f} s (s = {start + speed * t:.2f} m): {body_name} "
+        f"lateral displacement = {value * 1e3:.1f} mm, beyond the {DERAILMENT_LATERAL * 1e3:.0f}"
+        f" mm at which its {rail} wheel's flange is over the {rail} rail's head (flange climb or "
+        "the wheel off the rail); expected a speed, curve and cant the vehicle can run"
+    )
 
 
 @dataclass(frozen=True)
@@ -201,7 +223,7 @@ class Simulation:
         self.damper_force = np.zeros(V.N_YAW_DAMPERS)
         self.wheel_out = np.zeros((V.N_WHEELS, M.WO_COLUMNS))
         self.active_force = np.zeros(V.N_YAW_DAMPERS)
-        self._info = np.zeros(3)
+        self._info = np.zeros(INFO_SIZE)
         self.start = float(start)
         self.reset()
 
@@ -460,6 +482,9 @@ class Simulation:
     def divergence(self, info) -> SimulationDiverged:
         """The error for a kernel's divergence report ``info`` = (step, state index, value)."""
         step, index, value = int(info[0]), int(info[1]), info[2]
+        if info[INFO_KIND] == KIND_DERAILED:
+            body_name = V.BODY_NAMES[index // V.COORDS_PER_BODY]
+            return derailment(step, self.dt, self.start, self.speed, body_name, value)
         if index >= V.N_DOF:
             t = step * self.dt
             name = (

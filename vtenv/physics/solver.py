@@ -35,8 +35,25 @@ ZHAI_PHI = 0.5
 DIVERGENCE_TRANSLATION = 0.1
 DIVERGENCE_ROTATION = 0.3
 
+#: A wheelset further than this from the track centre line (m) has a flange over the rail head:
+#: a standard flange (32.5 mm thick at the gauge point) with the usual 7-10 mm of flangeway
+#: clearance leaves the rail's gauge corner behind at about 40 mm, and a flangeless cone's tread
+#: leaves the head (its edge 35 mm inside the tape circle). Nothing guides the wheelset there:
+#: the run stops as a derailment, before the numeric limits above.
+DERAILMENT_LATERAL = 0.04
+#: ... provided the wheelset got there at a physical lateral speed (m/s). A numeric instability
+#: crosses 40 mm within a few steps, at hundreds of m/s; a wheel climbing its flange at well
+#: under 1 m/s (0.5 m/s in the R 150 m, 200 km/h case of tests/test_bad_input.py).
+DERAILMENT_MAX_RATE = 10.0
+
 STATUS_OK = 0
+#: The run stopped: ``info`` = (step + 1, state index, value, kind), kind one of the INFO_* below.
 STATUS_DIVERGED = 1
+INFO_SIZE = 4
+INFO_KIND = 3
+KIND_DIVERGED = 0.0  # the integration left the physical range (non-finite or beyond the limits)
+KIND_DERAILED = 1.0  # a wheelset beyond DERAILMENT_LATERAL: physics, not numerics
+_FIRST_WHEELSET_LATERAL = V.dof(V.WHEELSET_1, V.LATERAL)  # a compile-time constant in the kernels
 
 #: Track models, coupled through the contact (``track`` tuple's first entry).
 TRACK_RIGID = 0
@@ -136,6 +153,29 @@ def vehicle_zhai_update(first, dt, q, qd, acc, acc_prev):
 
 
 @njit(inline="always")
+def report_stop(info, step, index, value, kind) -> int:
+    """Fill ``info`` for a run that stops at ``step`` (0-based) and return STATUS_DIVERGED."""
+    info[0] = step + 1
+    info[1] = index
+    info[2] = value
+    info[INFO_KIND] = kind
+    return STATUS_DIVERGED
+
+
+@njit(inline="always")
+def wheelset_derailed(q, qd, first_wheelset_dof, coords_per_body, n_wheelsets, step, info):
+    """True (``info`` filled, kind KIND_DERAILED) when a wheelset's lateral displacement is
+    beyond DERAILMENT_LATERAL at a physical rate (see there); checked before the divergence
+    limits, so that a derailment is reported as one, at the step it happens."""
+    for w in range(n_wheelsets):
+        k = first_wheelset_dof + w * coords_per_body
+        if abs(q[k]) > DERAILMENT_LATERAL and abs(qd[k]) < DERAILMENT_MAX_RATE:
+            report_stop(info, step, k, q[k], KIND_DERAILED)
+            return True
+    return False
+
+
+@njit(inline="always")
 def track_update(step, s, dt, speed, track, n_vehicle_dof, info):
     """The track's half of a Zhai step (any vehicle): advance a lumped or flexible track, let
     the flexible segment follow the vehicle (at ``s + speed dt`` after the step), and check the
@@ -151,10 +191,7 @@ def track_update(step, s, dt, speed, track, n_vehicle_dof, info):
                           flex_work)  # fmt: skip
     k = FT.first_non_finite(tq, tqd)
     if k >= 0:
-        info[0] = step + 1
-        info[1] = n_vehicle_dof + k
-        info[2] = tq[k]
-        return STATUS_DIVERGED
+        return report_stop(info, step, n_vehicle_dof + k, tq[k], KIND_DIVERGED)
     return STATUS_OK
 
 
@@ -165,8 +202,9 @@ def step_update(step, s, dt, speed, q, qd, acc_prev, acc, damper_state, damper_r
     uses psi = phi = 0): advance vehicle, yaw-damper states and track from the accelerations of
     :func:`step_derivatives`, let the flexible segment follow the vehicle, check divergence.
 
-    Returns STATUS_OK or STATUS_DIVERGED with ``info`` = (step + 1, dof index, value), the index
-    counting the vehicle's 35 first.
+    Returns STATUS_OK or STATUS_DIVERGED with ``info`` = (step + 1, dof index, value, kind), the
+    index counting the vehicle's 35 first, kind KIND_DERAILED for a wheelset beyond the flange
+    (:func:`wheelset_derailed`), else KIND_DIVERGED.
     """
     first = step == 0
     vehicle_zhai_update(first, dt, q, qd, acc, acc_prev)
@@ -178,6 +216,9 @@ def step_update(step, s, dt, speed, q, qd, acc_prev, acc, damper_state, damper_r
         damper_rate_prev[j] = damper_rate[j]
     if track_update(step, s, dt, speed, track, V.N_DOF, info) != STATUS_OK:
         return STATUS_DIVERGED
+    if wheelset_derailed(q, qd, _FIRST_WHEELSET_LATERAL, V.COORDS_PER_BODY, V.N_WHEELSETS, step,
+                         info):  # fmt: skip
+        return STATUS_DIVERGED
     for k in range(V.N_DOF):
         value = q[k]
         coordinate = k % V.COORDS_PER_BODY
@@ -188,10 +229,7 @@ def step_update(step, s, dt, speed, q, qd, acc_prev, acc, damper_state, damper_r
             or not math.isfinite(qd[k])
             or (not is_spin and abs(value) > limit)
         ):
-            info[0] = step + 1
-            info[1] = k
-            info[2] = value
-            return STATUS_DIVERGED
+            return report_stop(info, step, k, value, KIND_DIVERGED)
     return STATUS_OK
 
 

@@ -27,9 +27,10 @@ from vtenv.physics.simulator import (
     Simulation,
     SimulationDiverged,
     _design_table,
+    derailment,
     design_arrays,
 )
-from vtenv.physics.solver import STATUS_DIVERGED
+from vtenv.physics.solver import INFO_KIND, INFO_SIZE, KIND_DERAILED, STATUS_DIVERGED
 from vtenv.physics.track import flexible as FT
 from vtenv.physics.track import irregularity as IR
 from vtenv.physics.track import lumped as LT
@@ -88,7 +89,7 @@ class FreightSimulation(Simulation):
         # the passenger car's yaw-damper interface, empty (summary and plots read it)
         self.damper_force = np.zeros(0)
         self.active_force = np.zeros(0)
-        self._info = np.zeros(3)
+        self._info = np.zeros(INFO_SIZE)
         self.start = float(start)
         self.reset()
 
@@ -180,6 +181,9 @@ class FreightSimulation(Simulation):
         )  # fmt: skip
         if status == STATUS_DIVERGED:
             step, index, value = int(self._info[0]), int(self._info[1]), self._info[2]
+            if self._info[INFO_KIND] == KIND_DERAILED:
+                body_name = F.BODY_NAMES[index // F.COORDS_PER_BODY]
+                raise derailment(step, self.dt, self.start, self.speed, body_name, value)
             t = step * self.dt
             if index >= F.N_DOF:
                 name = (

@@ -22,14 +22,19 @@ from vtenv.physics.freight.model import freight_forces_core
 from vtenv.physics.solver import (
     DIVERGENCE_ROTATION,
     DIVERGENCE_TRANSLATION,
+    KIND_DIVERGED,
     STATUS_DIVERGED,
     STATUS_OK,
     record_row,
+    report_stop,
     track_accelerations,
     track_rail_motion,
     track_update,
     vehicle_zhai_update,
+    wheelset_derailed,
 )
+
+_FIRST_WHEELSET_LATERAL = F.dof(F.WHEELSET_1, F.LATERAL)  # a compile-time constant in the kernel
 
 
 @njit
@@ -102,6 +107,9 @@ def integrate_freight(
         vehicle_zhai_update(step == 0, dt, q, qd, acc, acc_prev)
         if track_update(step, s, dt, speed, track, F.N_DOF, info) != STATUS_OK:
             return STATUS_DIVERGED, written
+        if wheelset_derailed(q, qd, _FIRST_WHEELSET_LATERAL, F.COORDS_PER_BODY, F.N_WHEELSETS,
+                             step, info):  # fmt: skip
+            return STATUS_DIVERGED, written
         for k in range(F.N_DOF):
             value = q[k]
             if k >= F.SIDEFRAME_X0:
@@ -117,8 +125,5 @@ def integrate_freight(
                 or not math.isfinite(qd[k])
                 or (not is_spin and abs(value) > limit)
             ):
-                info[0] = step + 1
-                info[1] = k
-                info[2] = value
-                return STATUS_DIVERGED, written
+                return report_stop(info, step, k, value, KIND_DIVERGED), written
     return STATUS_OK, written
