@@ -385,8 +385,12 @@ def main() -> int:
         verdict = "meets" if row["sim_per_wall"] >= TARGET else "MISSES"
         print(f"{row['case']}: {row['sim_per_wall']:.1f}x real time, {verdict} the "
               f"{TARGET:.0f}x target")  # fmt: skip
+    # --golden-only keeps the last full run's timings, with the machine they were measured on
+    cases = rows if rows else previous.get("cases", [])
+    timed_on = previous.get("cases_machine", previous.get("machine")) if not rows else None
     out = write("vehicle", {"target_sim_per_wall": TARGET, "dt": DT,
-                            "seed": SEED, "cases": rows, "golden_checks": checks,
+                            "seed": SEED, "cases": cases, "cases_machine": timed_on,
+                            "golden_checks": checks,
                             "golden_tolerance": GOLDEN_TOL, "golden_chaotic": {
                                 "lift_off_above": LIFT_OFF_CHAOTIC,
                                 "horizon_s": CHAOTIC_HORIZON_S, "tolerance": CHAOTIC_TOL},

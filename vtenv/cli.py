@@ -1519,7 +1519,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--inclination",
         default="1/40",
         metavar="I",
-        help="rail inclination as 1/40, 1:20, 0.025 or 0 (default 1/40)",
+        help="rail inclination as 1/40, 1:20, 0.025 or 0 (default 1/40); 0 for a rail file "
+        "that is already inclined (e.g. vtenv/data/profiles/MBench_UIC60_v3.prr, 1:40)",
     )
     contact.add_argument(
         "--gauge",
