@@ -480,7 +480,7 @@ class Simulation:
         self.position = self.start + self.speed * self.time
 
     def divergence(self, info) -> SimulationDiverged:
-        """The error for a kernel's divergence report ``info`` = (step, state index, value)."""
+        """The error for a kernel's stop report ``info`` = (step, state index, value, kind)."""
         step, index, value = int(info[0]), int(info[1]), info[2]
         if info[INFO_KIND] == KIND_DERAILED:
             body_name = V.BODY_NAMES[index // V.COORDS_PER_BODY]

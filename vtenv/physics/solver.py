@@ -47,7 +47,7 @@ DERAILMENT_LATERAL = 0.04
 DERAILMENT_MAX_RATE = 10.0
 
 STATUS_OK = 0
-#: The run stopped: ``info`` = (step + 1, state index, value, kind), kind one of the INFO_* below.
+#: The run stopped: ``info`` = (step + 1, state index, value, kind), kind one of the KIND_* below.
 STATUS_DIVERGED = 1
 INFO_SIZE = 4
 INFO_KIND = 3
