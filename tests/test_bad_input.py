@@ -318,3 +318,14 @@ def test_the_vector_env_refuses_a_negative_seed():
         with pytest.raises(ValueError) as error:
             sub_env_seeds(seed, 2)
         _one_line(error.value, "-", "expected None or an integer >= 0")
+
+
+def test_a_run_on_the_inclined_rail_file_is_labelled_with_its_own_inclination(tmp_path, capsys):
+    path = _write_scenario(tmp_path, "as_is", duration_s=0.1, irregularity={"spectrum": None},
+                           vehicle_overrides={"rail_profile": str(INCLINED_PRR),
+                                              "rail_inclination": "0"})  # fmt: skip
+    out = tmp_path / "out"
+    assert main(["simulate", str(path), "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["rail_inclination"] == "1:40 (the file's own)"
+    assert P.mounted_inclination("UIC60", "1/40") == "1/40"

@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vtenv import metrics
+from vtenv.physics.profiles import mounted_inclination
 from vtenv.physics.vehicle import layout as V
 
 LOW_KMH = 100.0
@@ -325,7 +326,7 @@ def critical_speed(
         vehicle=vehicle.name,
         wheel_profile=vehicle.wheel_profile,
         rail_profile=vehicle.rail_profile,
-        rail_inclination=vehicle.rail_inclination,
+        rail_inclination=mounted_inclination(vehicle.rail_profile, vehicle.rail_inclination),
         low_kmh=float(low_kmh),
         high_kmh=float(high_kmh),
         tolerance_kmh=float(tolerance_kmh),

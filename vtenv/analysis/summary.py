@@ -86,6 +86,7 @@ from vtenv.analysis.quantities import (
     wheelset_lateral,
 )
 from vtenv.physics.freight.params import FreightWagon
+from vtenv.physics.profiles import mounted_inclination
 from vtenv.physics.vehicle import layout as V
 
 #: The keys every ``summary.json`` holds (issue 3's public interface), in file order.
@@ -334,7 +335,7 @@ def summarize(results, scenario, vehicle, sim) -> dict:
         "speed_kmh": round(speed * 3.6, 6),
         "wheel_profile": vehicle.wheel_profile,
         "rail_profile": vehicle.rail_profile,
-        "rail_inclination": vehicle.rail_inclination,
+        "rail_inclination": mounted_inclination(vehicle.rail_profile, vehicle.rail_inclination),
         "curve_radius_m": None if radius is None else round(radius, 3),
         "track_position_m": [round(float(results.s[0]), 3), round(float(results.s[-1]), 3)],
         "static_wheel_load_kN": round(q0 * 1e-3, 4),

@@ -67,6 +67,7 @@ __all__ = [
     "lma_wheel",
     "load_rail",
     "load_wheel",
+    "mounted_inclination",
     "parse_inclination",
     "read_simpack_profile",
     "read_text_profile",
@@ -918,6 +919,21 @@ def section_inclination(profile: Profile) -> float:
 def _inclination_text(angle: float) -> str:
     tangent = math.tan(angle)
     return "upright" if abs(angle) < UPRIGHT_TOLERANCE else f"1:{1.0 / tangent:.3g}"
+
+
+def mounted_inclination(rail: str | os.PathLike, inclination: str | float) -> str:
+    """The inclination a rail is mounted at, as text for labels: ``inclination`` itself, but for
+    a file whose section is already inclined (taken as it is, with inclination 0) the section's
+    own, e.g. "1:40 (the file's own)"."""
+    text = os.fspath(rail).strip()
+    if not Path(text).is_file():
+        return str(inclination)
+    own = section_inclination(_read_file(text, "rail"))
+    if abs(own) < UPRIGHT_TOLERANCE:
+        return str(inclination)
+    if parse_inclination(inclination):  # refused by load_rail; say both if asked anyway
+        return f"{inclination} on {_inclination_text(own)} (the file's own)"
+    return f"{_inclination_text(own)} (the file's own)"
 
 
 def incline_rail(profile: Profile, angle: float, *, name: str | None = None) -> Profile:
