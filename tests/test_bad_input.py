@@ -329,3 +329,17 @@ def test_a_run_on_the_inclined_rail_file_is_labelled_with_its_own_inclination(tm
     summary = json.loads((out / "summary.json").read_text())
     assert summary["rail_inclination"] == "1:40 (the file's own)"
     assert P.mounted_inclination("UIC60", "1/40") == "1/40"
+
+
+def test_critical_speed_refuses_a_vehicle_file_with_a_missing_profile(tmp_path, capsys):
+    vehicle = yaml.safe_load(
+        (SCENARIO_DIR.parent / "vehicles" / "manchester_vehicle1.yaml").read_text()
+    )
+    vehicle["rail_profile"] = str(tmp_path / "gone.prr")
+    path = tmp_path / "car.yaml"
+    path.write_text(yaml.safe_dump(vehicle))
+    out = tmp_path / "out"
+    assert main(["critical-speed", str(path), "--out", str(out)]) == 2
+    _one_line_error(capsys, str(path), f"rail_profile = '{tmp_path / 'gone.prr'}'",
+                    "expected an existing profile file or a built-in name (UIC60")  # fmt: skip
+    assert not out.exists()

@@ -1262,7 +1262,7 @@ def resolve_vehicle(spec: str):
     ValueError with a one-line message when it is neither.
     """
     from vtenv.config.loader import read_yaml
-    from vtenv.config.scenario import SCENARIO_DIR, VEHICLE_DIR, load_scenario
+    from vtenv.config.scenario import SCENARIO_DIR, VEHICLE_DIR, check_profiles, load_scenario
     from vtenv.physics.vehicle.params import vehicle_from_dict
 
     path = Path(spec)
@@ -1283,9 +1283,11 @@ def resolve_vehicle(spec: str):
 
         parse = wagon_from_dict if is_freight(data) else vehicle_from_dict
         try:
-            return parse(data), None, 1.0e-4, f"vehicle {path}"
+            vehicle = parse(data)
+            check_profiles(vehicle, lambda key: key)
         except ValueError as error:
             raise ValueError(f"{path}: {error}") from None
+        return vehicle, None, 1.0e-4, f"vehicle {path}"
     scenario = load_scenario(path)
     return scenario.vehicle_params(), scenario.contact, scenario.dt_s, f"scenario {path}"
 

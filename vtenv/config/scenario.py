@@ -279,37 +279,33 @@ def _profile_field(scenario: Scenario, key: str) -> str:
     return f"vehicle {scenario.vehicle!r}: {key}"
 
 
-def check_profiles(scenario: Scenario, vehicle) -> None:
+def check_profiles(vehicle, field_of) -> None:
     """Load the vehicle's wheel and rail profiles (as the run will), naming the field that gave a
-    missing or unreadable one, so that a bad profile stops the run before anything is written."""
+    missing or unreadable one (``field_of(key)``: where ``key`` was set), so that a bad profile
+    stops the run before anything is written."""
     from vtenv.physics import profiles as P
 
     def expected(key, value, builtins, error):
         if isinstance(error, OSError) or "not a file and not a built-in" in str(error):
             return ValueError(
-                f"{_profile_field(scenario, key)} = {value!r}: expected an existing profile "
-                f"file or a built-in name ({', '.join(builtins)})"
+                f"{field_of(key)} = {value!r}: expected an existing profile file or a built-in "
+                f"name ({', '.join(builtins)})"
             )
-        return ValueError(f"{_profile_field(scenario, key)} = {value!r}: {error}")
+        return ValueError(f"{field_of(key)} = {value!r}: {error}")
 
     try:
         P.load_wheel(vehicle.wheel_profile)
     except (P.ProfileError, OSError) as error:
         raise expected("wheel_profile", vehicle.wheel_profile, P.BUILTIN_WHEELS, error) from None
+    inclination = field_of("rail_inclination")
     try:
         P.parse_inclination(vehicle.rail_inclination)
     except P.ProfileError as error:
-        raise ValueError(
-            f"{_profile_field(scenario, 'rail_inclination')} = {vehicle.rail_inclination!r}: "
-            f"{error}"
-        ) from None
+        raise ValueError(f"{inclination} = {vehicle.rail_inclination!r}: {error}") from None
     try:
         P.load_rail(vehicle.rail_profile, vehicle.rail_inclination)
     except P.InclinedSectionError as error:
-        raise ValueError(
-            f"{_profile_field(scenario, 'rail_inclination')} = {vehicle.rail_inclination!r}: "
-            f"{error}"
-        ) from None
+        raise ValueError(f"{inclination} = {vehicle.rail_inclination!r}: {error}") from None
     except (P.ProfileError, OSError) as error:
         raise expected("rail_profile", vehicle.rail_profile, P.BUILTIN_RAILS, error) from None
 
@@ -317,7 +313,7 @@ def check_profiles(scenario: Scenario, vehicle) -> None:
 def validate(scenario: Scenario) -> None:
     """Checks that need the vehicle and the track together (before anything runs)."""
     vehicle = scenario.vehicle_params()
-    check_profiles(scenario, vehicle)
+    check_profiles(vehicle, lambda key: _profile_field(scenario, key))
     design = scenario.track.design_geometry()
     first, last = scenario.run_length(vehicle)
     if design is not None and (first < 0.0 or last > design.length):
