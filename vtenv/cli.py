@@ -10,9 +10,10 @@ that fails leaves its output directory untouched. Its outputs (``geometry.csv``,
 the ``summary.json`` it writes, together with the vtenv version and the exact command line.
 
 ``vtenv simulate`` validates the scenario completely before it runs (exit code 2, nothing
-written), writes its files only after a successful run, and on a diverging run exits with code 3
-writing only ``run.json`` (status "diverged" and the message). ``vtenv critical-speed`` is a
-thin front end to :func:`vtenv.analysis.critical_speed.critical_speed`.
+written), writes its files only after a successful run, and on a run that derails or diverges
+exits with code 3 writing only ``run.json`` (status "derailed" or "diverged" and the message).
+``vtenv critical-speed`` is a thin front end to
+:func:`vtenv.analysis.critical_speed.critical_speed`.
 """
 
 from __future__ import annotations
@@ -278,8 +279,21 @@ def compute_contact(job: ContactJob) -> ContactResult:
         raise InputError("--wheel", job.wheel, _with_hint(exc, _WHEEL_HINT)) from None
     try:
         rail_profile = P.load_rail(job.rail, job.inclination)
+    except P.InclinedSectionError as exc:
+        raise InputError(
+            "--inclination",
+            job.inclination,
+            f"--rail {job.rail} is a section already inclined "
+            f"{_inclination_text(exc.inclination)} (its head is symmetric about an axis tilted "
+            f"{exc.inclination:.4f} rad), so it would be mounted at "
+            f"{_inclination_text(exc.inclination + inclination_rad)}; expected --inclination 0 "
+            "to take the file as it is, or an upright section",
+        ) from None
     except (P.ProfileError, OSError, ValueError) as exc:
         raise InputError("--rail", job.rail, _with_hint(exc, _RAIL_HINT)) from None
+    if Path(job.rail).is_file():  # the section's own inclination is part of the mounted one
+        own = P.section_inclination(P.load_rail(job.rail, 0))
+        inclination_rad += own if abs(own) >= P.UPRIGHT_TOLERANCE else 0.0
     try:
         pair = mount(
             wheel_profile,
@@ -392,10 +406,14 @@ def _conicity_csv(result: ContactResult) -> bytes:
     return buffer.getvalue().encode()
 
 
-def _pair_label(job: ContactJob, inclination_rad: float) -> str:
+def _inclination_text(inclination_rad: float) -> str:
     tangent = math.tan(inclination_rad)
-    inclination = "upright" if tangent == 0 else f"1:{1 / tangent:.4g}"
-    return f"{job.wheel} on {job.rail} {inclination}"
+    return "upright" if tangent == 0 else f"1:{1 / tangent:.3g}"
+
+
+def _pair_label(job: ContactJob, inclination_rad: float) -> str:
+    """The pair with the inclination it is mounted at (a rail file's own included)."""
+    return f"{job.wheel} on {job.rail} {_inclination_text(inclination_rad)}"
 
 
 def contact_summary(result: ContactResult, command: list[str], extra: dict | None = None) -> dict:
@@ -412,7 +430,7 @@ def contact_summary(result: ContactResult, command: list[str], extra: dict | Non
         "rail": job.rail,
         "rail_source": getattr(result.rail_profile, "source", ""),
         "inclination": job.inclination,
-        "inclination_rad": result.inclination_rad,
+        "inclination_rad": result.inclination_rad,  # as mounted: a rail file's own included
         "gauge_m": job.gauge,
         "back_to_back_m": job.back_to_back,
         "radius_m": job.radius,
@@ -909,7 +927,8 @@ def _cmd_bench(args: argparse.Namespace, command: list[str]) -> int:
 # vtenv simulate: one scenario, its time histories, summary and plots
 # ------------------------------------------------------------------------------------------------
 
-#: Exit code of a run whose integration diverged (``SimulationDiverged``).
+#: Exit code of a run that stopped: derailed (``SimulationDerailed``) or diverged
+#: (``SimulationDiverged``).
 EXIT_DIVERGED = 3
 
 #: Fewest recorded samples a ``vtenv simulate`` run must have (its summary needs a record).
@@ -1184,7 +1203,7 @@ def _remove_stale(out: Path, keep) -> None:
 def _cmd_simulate(args: argparse.Namespace, command: list[str]) -> int:
     from vtenv.analysis.simulate import prepare_simulation
     from vtenv.analysis.summary import summarize
-    from vtenv.physics.simulator import SimulationDiverged
+    from vtenv.physics.simulator import SimulationDerailed, SimulationDiverged
 
     out = _check_out(args.out)
     prefix = f"{PROG} simulate"
@@ -1199,12 +1218,13 @@ def _cmd_simulate(args: argparse.Namespace, command: list[str]) -> int:
         results = sim.run(scenario.duration_s, record_rate=scenario.record_rate_hz, progress=bar)
     except SimulationDiverged as error:
         bar.close()
-        record = _run_record(command, scenario, args.scenario, "diverged", dict(notes))
+        status = "derailed" if isinstance(error, SimulationDerailed) else "diverged"
+        record = _run_record(command, scenario, args.scenario, status, dict(notes))
         record["error"] = str(error)
         record["files"] = ["run.json"]
         write_files(out, {"run.json": _json_bytes(record)})
         _remove_stale(out, ("run.json",))
-        print(f"{prefix}: diverged: {error} (wrote {out}/run.json only)", file=sys.stderr)
+        print(f"{prefix}: {status}: {error} (wrote {out}/run.json only)", file=sys.stderr)
         return EXIT_DIVERGED
     except ValueError as error:  # raised before the first step (e.g. irregularity too short)
         print(f"{prefix}: error: {error}", file=sys.stderr)
@@ -1242,7 +1262,7 @@ def resolve_vehicle(spec: str):
     ValueError with a one-line message when it is neither.
     """
     from vtenv.config.loader import read_yaml
-    from vtenv.config.scenario import SCENARIO_DIR, VEHICLE_DIR, load_scenario
+    from vtenv.config.scenario import SCENARIO_DIR, VEHICLE_DIR, check_profiles, load_scenario
     from vtenv.physics.vehicle.params import vehicle_from_dict
 
     path = Path(spec)
@@ -1263,15 +1283,19 @@ def resolve_vehicle(spec: str):
 
         parse = wagon_from_dict if is_freight(data) else vehicle_from_dict
         try:
-            return parse(data), None, 1.0e-4, f"vehicle {path}"
+            vehicle = parse(data)
+            check_profiles(vehicle, lambda key: key)
         except ValueError as error:
             raise ValueError(f"{path}: {error}") from None
+        return vehicle, None, 1.0e-4, f"vehicle {path}"
     scenario = load_scenario(path)
     return scenario.vehicle_params(), scenario.contact, scenario.dt_s, f"scenario {path}"
 
 
 def _speed(text: str) -> float:
-    return _number(text, 0.0, 2000.0, "a speed in km/h, positive and at most 2000")
+    from vtenv.config.scenario import MAX_SPEED_KMH
+
+    return _number(text, 0.0, MAX_SPEED_KMH, f"a speed in km/h, 0 < v <= {MAX_SPEED_KMH:g}")
 
 
 def _cmd_critical_speed(args: argparse.Namespace, command: list[str]) -> int:
@@ -1413,8 +1437,9 @@ writes into DIR:
   wheelset_lateral.png, wheel_forces.png, derailment_quotient.png, accelerations.png
 
 Everything is validated first (scenario, vehicle, track length): bad input exits with code 2
-and a one-line message, writing nothing. A run that diverges exits with code 3 and writes only
-run.json (status "diverged" and the message). A run replaces the files of an earlier run in
+and a one-line message, writing nothing. A run that derails (a wheelset beyond its flange) or
+diverges exits with code 3 and writes only run.json (status "derailed" or "diverged" and the
+message). A run replaces the files of an earlier run in
 DIR (timeseries.csv is removed when --csv is not given)."""
 
 _SIMULATE_EPILOG = """\
@@ -1496,7 +1521,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--inclination",
         default="1/40",
         metavar="I",
-        help="rail inclination as 1/40, 1:20, 0.025 or 0 (default 1/40)",
+        help="rail inclination as 1/40, 1:20, 0.025 or 0 (default 1/40); 0 for a rail file "
+        "that is already inclined (e.g. vtenv/data/profiles/MBench_UIC60_v3.prr, 1:40)",
     )
     contact.add_argument(
         "--gauge",
@@ -1870,7 +1896,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    # `python -m vtenv.cli` runs this file as __main__: take main (and with it InputError, which
+    # the agents' commands raise from vtenv.cli) from the imported module, as the script does
+    from vtenv.cli import main as _main
+
+    sys.exit(_main())
 
 
 __all__ = [
