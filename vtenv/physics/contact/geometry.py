@@ -55,7 +55,7 @@ _NO_CONTACT = 1.0e3  # m, gap reported where the wheel section is beyond the rai
 #: m: minima of the gap up to this far above the rail (no force) are reported as patches too, so
 #: that a contact about to start, or a second point of two-point contact, is seen.
 REPORT_BAND = 1.0e-5
-# The bound of the gap's second derivative along the trace line (_curvature_bound): a safety
+# The bound of the gap's second derivative along the trace line (_scan_flags): a safety
 # factor on the profiles' own second derivatives, and the fraction of their magnitudes allowed
 # for what the bound's approximation leaves out. The property test
 # (tests/physics/test_contact_search.py) checks over 1e5 random and recorded hunting states that
@@ -65,16 +65,23 @@ _CROSS_FRACTION = 0.1
 # m: an interval with one end beyond the rail's edge is searched when its other end is within
 # this of the level (the gap can fall towards the rail edge at any slope).
 _EDGE_MARGIN = 1.0e-3
+_UNBOUNDED = 1.0e30  # m, the reach M H^2 of an interval with no curvature bound
 
 #: Coarse sections a scan work array of SCAN_WORK_SIZE holds: 256 mm of trace line on the default
 #: grid, three times the width of a rail head (a wider scan takes a longer stride).
 SCAN_SECTIONS = 256
-_SCAN_ROWS = 2  # per section: rail-profile index and gap of its point in the rail frame
+# per coarse section: rail-profile index and gap of its point in the rail frame; the wheel's and
+# the rail's second-derivative range there (ROW_W_LO .. ROW_R_HI); whether the interval from it
+# to the next section must be scanned section by section (ROW_SCAN)
+_SCAN_ROWS = 7
+_ROW_S, _ROW_GAP, _ROW_W_LO, _ROW_W_HI, _ROW_R_LO, _ROW_R_HI, _ROW_SCAN = 0, 1, 2, 3, 4, 5, 6
 _FINE_CHUNK = 16  # sections of an interval's fine scan evaluated together
-_STORE_ENTRIES = 16  # minima kept per call: sample, gap, saddle on the left (then water level),
-_STORE_FIELDS = 6  # refined gap, refined u, depth
+# minima kept per call: sample, gap, saddle on the left, refined gap, refined u, depth, the
+# saddle's sample
+_STORE_ENTRIES = 16
+_STORE_FIELDS = 7
 _FINE_BASE = _SCAN_ROWS * SCAN_SECTIONS
-_STACK_BASE = _FINE_BASE + _SCAN_ROWS * _FINE_CHUNK  # the depth sharing's stack: 4 per entry
+_STACK_BASE = _FINE_BASE + 2 * _FINE_CHUNK  # the depth sharing's stack: 4 per entry
 _STORE_BASE = _STACK_BASE + 4 * _STORE_ENTRIES
 #: Length of the ``scan_work`` array (float64) of :func:`wheel_rail_geometry`.
 SCAN_WORK_SIZE = _STORE_BASE + _STORE_FIELDS * _STORE_ENTRIES
@@ -115,6 +122,7 @@ _P_LAT, _P_ZC, _P_COS_PHI, _P_SIN_PHI, _P_COS_PSI, _P_SIN_PSI = 0, 1, 2, 3, 4, 5
 _P_TRACE_A, _P_TRACE_B, _P_TRACE_NORM2 = 6, 7, 8
 _P_RAIL_ORIGIN, _P_RAIL_Z, _P_COS_RR, _P_SIN_RR, _P_TORSION_DEPTH = 9, 10, 11, 12, 13
 _P_R0, _P_TAPE, _P_TRACE_INV_NORM2, _P_RAIL_INV_STEP = 14, 15, 16, 17
+_P_W2_MAX, _P_R2_MAX = 18, 19
 
 
 @njit(inline="always")
@@ -274,44 +282,53 @@ def _scan_coefficients(i_lo, stride, w_start, w_step, r_start, pose):
 
 
 @njit(inline="always")
-def _needs_split(g_a, g_b, length, bound, level):
-    """Whether the gap between two scanned sections ``length`` apart could hold a minimum below
-    ``level`` that neither shows: with |g''| <= ``bound`` it dips at most bound length^2 / 8
-    below the lower end, and it is monotone (no minimum inside) when the ends differ by more
-    than bound length^2 (g' then never reaches zero: it is within bound length of the secant's
-    slope everywhere). An interval reaching past the rail's edge is searched whenever its other
-    end is within _EDGE_MARGIN of the level."""
-    low = min(g_a, g_b)
-    if low >= _NO_CONTACT:
-        return False
-    if max(g_a, g_b) >= _NO_CONTACT:
-        return low < level + _EDGE_MARGIN
-    reach = bound * length * length
-    if low - 0.125 * reach >= level:
-        return False
-    return abs(g_b - g_a) <= reach
+def _scan_flags(work, rows, n_steps, stride, w_step, r_step, r0_k2, level, w_max, r_max):
+    """For each coarse interval k (sections k and k + 1), whether the gap could hold a minimum
+    below ``level`` that neither end shows (``work[ROW_SCAN]``: 1.0, then the interval is
+    scanned section by section).
 
-
-@njit(inline="always")
-def _curvature_bound(wheel, rail, a, b, j_a, j_b, yaw_factor):
-    """Bound on |g''| of the gap between wheel samples a and b, whose points are over rail
-    samples j_a and j_b. Along the trace line g ~ -h(u) - R(v) with v ~ u, so g'' lies in
-    [-(h''max + R''max), -(h''min + R''min)] over the interval (the profiles' tabulated ranges,
-    which cancel on a conformal tread); on top, a fraction of both magnitudes for the terms the
-    approximation drops (dv/du differs from 1 by the roll, yaw and rail roll), and the yaw
-    term r k2 h''^2 of the trace line's height r sqrt(N2 - k2 h'^2)."""
-    w_lo = min(wheel[L.PROFILE_SECOND_DERIVATIVE_MIN, a], wheel[L.PROFILE_SECOND_DERIVATIVE_MIN, b])
-    w_hi = max(wheel[L.PROFILE_SECOND_DERIVATIVE_MAX, a], wheel[L.PROFILE_SECOND_DERIVATIVE_MAX, b])
-    r_lo = min(
-        rail[L.PROFILE_SECOND_DERIVATIVE_MIN, j_a], rail[L.PROFILE_SECOND_DERIVATIVE_MIN, j_b]
-    )
-    r_hi = max(
-        rail[L.PROFILE_SECOND_DERIVATIVE_MAX, j_a], rail[L.PROFILE_SECOND_DERIVATIVE_MAX, j_b]
-    )
-    core = max(abs(w_hi + r_hi), abs(w_lo + r_lo))
-    w_abs = max(abs(w_lo), abs(w_hi))
-    r_abs = max(abs(r_lo), abs(r_hi))
-    return _BOUND_SAFETY * core + _CROSS_FRACTION * (w_abs + r_abs) + yaw_factor * w_abs * w_abs
+    Along the trace line g ~ -h(u) - R(v) with v ~ u, so over the interval g'' lies in
+    [-(h''max + R''max), -(h''min + R''min)], from the profiles' tabulated ranges around its two
+    ends (which cancel on a conformal tread); the bound M takes a safety factor on that, a
+    fraction of both magnitudes for the terms the approximation drops (dv/du differs from 1 by
+    the roll, yaw and rail roll), and the yaw term r k2 h''^2 of the trace line's height
+    r sqrt(N2 - k2 h'^2). With |g''| <= M the gap dips at most M H^2 / 8 below the lower end
+    (H the interval's length), and it is monotone, with no minimum inside, when the ends differ
+    by more than M H^2 (g' is then within M H of the secant's slope everywhere, never zero).
+    An interval reaching past the rail's edge is scanned when its other end is within
+    _EDGE_MARGIN of the level (the gap can fall at any slope towards the edge); one with no
+    bound (a stride longer than the profiles' windows, or an odd mapping onto the rail) is
+    scanned whenever it could reach the level at all. The same bound from the profiles' largest
+    second derivatives (``w_max``, ``r_max``) clears most intervals before the local one is
+    looked up."""
+    length2 = (stride * w_step) ** 2
+    most = (_BOUND_SAFETY + _CROSS_FRACTION) * (w_max + r_max) + r0_k2 * w_max * w_max
+    quick = 0.125 * most * length2
+    bounded = stride * w_step <= 2.0 * L.BOUND_HALF_WIDTH
+    span = 2.0 * L.BOUND_HALF_WIDTH / r_step
+    for k in range(n_steps - 1):
+        g_a = work[_ROW_GAP * rows + k]
+        g_b = work[_ROW_GAP * rows + k + 1]
+        if min(g_a, g_b) - quick >= level:
+            work[_ROW_SCAN * rows + k] = 0.0
+            continue
+        w_lo = min(work[_ROW_W_LO * rows + k], work[_ROW_W_LO * rows + k + 1])
+        w_hi = max(work[_ROW_W_HI * rows + k], work[_ROW_W_HI * rows + k + 1])
+        r_lo = min(work[_ROW_R_LO * rows + k], work[_ROW_R_LO * rows + k + 1])
+        r_hi = max(work[_ROW_R_HI * rows + k], work[_ROW_R_HI * rows + k + 1])
+        w_abs = max(abs(w_lo), abs(w_hi))
+        core = max(abs(w_hi + r_hi), abs(w_lo + r_lo))
+        bound = _BOUND_SAFETY * core + _CROSS_FRACTION * (w_abs + max(abs(r_lo), abs(r_hi)))
+        bound += r0_k2 * w_abs * w_abs
+        s_a = work[_ROW_S * rows + k]
+        s_b = work[_ROW_S * rows + k + 1]
+        mapped = bounded & (s_a >= 0.0) & (s_b >= 0.0) & (abs(s_b - s_a) <= span)
+        reach = bound * length2 if mapped else _UNBOUNDED
+        low = min(g_a, g_b)
+        high = max(g_a, g_b)
+        inner = (low - 0.125 * reach < level) & (high - low <= reach) & (high < _NO_CONTACT)
+        edge = (high >= _NO_CONTACT) & (low < level + _EDGE_MARGIN)
+        work[_ROW_SCAN * rows + k] = 1.0 if inner | edge else 0.0
 
 
 @njit(inline="always")
@@ -319,29 +336,33 @@ def _emit(work, state, j, g, store_level):
     """The search's bookkeeping for the next section (sample ``j``, gap ``g``) in lateral order.
 
     ``state`` = (previous sample, its gap, the gap before it, highest gap since the last kept
-    minimum, minima kept, lowest gap seen). The previous section is a local minimum when neither
-    neighbour is lower (the right one strictly); it is kept, with the highest gap between it and
-    the minimum kept before it (its saddle on the left), when it is below ``store_level``. Other
-    sections (and minima above the level) only raise the running saddle."""
-    prev_j, prev_g, prev2_g, run_max, n_store, lowest = state
+    minimum and its sample, minima kept, lowest gap seen and its sample). The previous section
+    is a local minimum when neither neighbour is lower (the right one strictly); it is kept,
+    with the highest section between it and the minimum kept before it (its saddle on the
+    left), when it is below ``store_level``. Other sections (and minima above the level) only
+    raise the running saddle."""
+    prev_j, prev_g, prev2_g, run_max, run_j, n_store, lowest, lowest_j = state
     if prev_g <= prev2_g and prev_g < g and prev_g < store_level:
         if n_store < _STORE_ENTRIES:
             base = _STORE_BASE + _STORE_FIELDS * n_store
             work[base] = prev_j
-            work[base + 1] = prev_g
             work[base + 2] = run_max
+            work[base + 6] = run_j
             n_store += 1
         else:  # full (a profile rippled at the grid scale): keep the lower of the last two
             base = _STORE_BASE + _STORE_FIELDS * (n_store - 1)
             if prev_g < work[base + 1]:
                 work[base] = prev_j
-                work[base + 1] = prev_g
+        work[base + 1] = min(prev_g, work[base + 1]) if n_store == _STORE_ENTRIES else prev_g
         run_max = -_NO_CONTACT
+        run_j = -1
     elif prev_g > run_max:
         run_max = prev_g
+        run_j = prev_j
     if g < lowest:
         lowest = g
-    return (j, g, prev_g, run_max, n_store, lowest)
+        lowest_j = j
+    return (j, g, prev_g, run_max, run_j, n_store, lowest, lowest_j)
 
 
 @njit(inline="always")
@@ -370,38 +391,54 @@ def _fine_scan(work, state, a, b, store_level, wheel, w_start, w_step, r_start, 
 def _search(work, rows, n_steps, i_lo, stride, level, store_level, wheel, w_start, w_step, rail,
             r_start, r_step, pose):  # fmt: skip
     """All local minima of the gap on the wheel grid below ``store_level``, in lateral order,
-    from the coarse gaps in ``work`` (rows: rail index, gap), bisecting every coarse interval
-    that :func:`_needs_split` cannot clear against ``level``. Writes the store (sample, gap,
-    saddle on the left) and returns (number kept, lowest gap of any section evaluated)."""
-    n_rail = rail.shape[1]
+    from the coarse scan in ``work``, scanning section by section every coarse interval that
+    :func:`_scan_flags` cannot clear against ``level``. Writes the store (sample, gap, saddle
+    on the left, the saddle's sample) and returns (number kept, lowest gap of any section
+    evaluated, its sample)."""
     # the yaw term of the gap's curvature: the trace line's height on a section of slope h' is
     # r sqrt(N2 - k2 h'^2), whose second derivative adds up to about r k2 h''^2
     k2 = pose[_P_SIN_PSI] * pose[_P_COS_PHI]
     k2 *= k2
-    r0 = pose[_P_R0]
-    wide = stride * w_step > 2.0 * L.BOUND_HALF_WIDTH
-    state = (-1, _NO_CONTACT, _NO_CONTACT, -_NO_CONTACT, 0, _NO_CONTACT)
-    state = _emit(work, state, i_lo, work[rows], store_level)
+    _scan_flags(work, rows, n_steps, stride, w_step, r_step, pose[_P_R0] * k2, level,
+                pose[_P_W2_MAX], pose[_P_R2_MAX])  # fmt: skip
+    state = (-1, _NO_CONTACT, _NO_CONTACT, -_NO_CONTACT, -1, 0, _NO_CONTACT, -1)
+    state = _emit(work, state, i_lo, work[_ROW_GAP * rows], store_level)
     for k in range(n_steps - 1):
-        a = i_lo + k * stride
-        b = a + stride
-        g_a = work[rows + k]
-        g_b = work[rows + k + 1]
-        # bound on |g''| over the interval: both profiles' bounds around its two ends
-        bound = math.inf
-        s_a = work[k]
-        s_b = work[k + 1]
-        if not wide and 0.0 <= s_a < n_rail and 0.0 <= s_b < n_rail:
-            if abs(s_b - s_a) * r_step <= 2.0 * L.BOUND_HALF_WIDTH:
-                bound = _curvature_bound(wheel, rail, a, b, int(s_a), int(s_b), r0 * k2)
-        if not _needs_split(g_a, g_b, stride * w_step, bound, level):
-            state = _emit(work, state, b, g_b, store_level)
-            continue
-        state = _fine_scan(work, state, a, b, store_level, wheel, w_start, w_step, r_start, rail,
-                           pose)  # fmt: skip
-        state = _emit(work, state, b, g_b, store_level)
+        b = i_lo + (k + 1) * stride
+        if work[_ROW_SCAN * rows + k] > 0.5:
+            state = _fine_scan(work, state, b - stride, b, store_level, wheel, w_start, w_step,
+                               r_start, rail, pose)  # fmt: skip
+        state = _emit(work, state, b, work[_ROW_GAP * rows + k + 1], store_level)
     state = _emit(work, state, -1, _NO_CONTACT, store_level)  # closes a minimum at the end
-    return state[4], state[5]
+    return state[5], state[6], state[7]
+
+
+@njit(_nrt=False)
+def _closest_approach(work, rows, n_steps, i_lo, stride, lowest, lowest_j, wheel, w_start, w_step,
+                      rail, r_start, r_step, pose):  # fmt: skip
+    """The lowest gap on the wheel grid (sample, gap), for a wheel in the air: every coarse
+    interval that :func:`_scan_flags` cannot clear against the lowest gap seen is scanned."""
+    k2 = pose[_P_SIN_PSI] * pose[_P_COS_PHI]
+    k2 *= k2
+    _scan_flags(work, rows, n_steps, stride, w_step, r_step, pose[_P_R0] * k2, lowest,
+                pose[_P_W2_MAX], pose[_P_R2_MAX])  # fmt: skip
+    top = rail.shape[1] - 1
+    for k in range(n_steps - 1):
+        if work[_ROW_SCAN * rows + k] < 0.5:
+            continue
+        a = i_lo + k * stride
+        for start in range(a + 1, a + stride, _FINE_CHUNK):
+            n = min(_FINE_CHUNK, a + stride - start)
+            coef = _scan_coefficients(start, 1, w_start, w_step, r_start, pose)
+            _coarse_points(work, _FINE_BASE, _FINE_CHUNK, n, start, 1, wheel, coef)
+            for m in range(n):
+                s = work[_FINE_BASE + m]
+                if 0.0 <= s < top:
+                    g = work[_FINE_BASE + _FINE_CHUNK + m] - _rail_height(rail, s)
+                    if g < lowest:
+                        lowest = g
+                        lowest_j = start + m
+    return lowest_j, lowest
 
 
 @njit(_nrt=False)
@@ -629,6 +666,8 @@ def wheel_rail_geometry_trig(
         wheel_meta[L.WHEEL_TAPE_LATERAL],
         1.0 / (trace_a * trace_a + trace_b * trace_b),
         1.0 / r_step,
+        wheel_meta[L.WHEEL_SECOND_DERIVATIVE_MAX],
+        rail_meta[L.RAIL_SECOND_DERIVATIVE_MAX],
     )
 
     n_wheel = wheel.shape[1]
@@ -661,35 +700,53 @@ def wheel_rail_geometry_trig(
     coef = _scan_coefficients(i_lo, stride, w_start, w_step, r_start, pose)
     _coarse_points(scan_work, 0, rows, n_steps, i_lo, stride, wheel, coef)
     top = n_rail - 1
-    for k in range(n_steps):  # rail lookups: gap of each coarse section
+    for k in range(n_steps):  # rail lookups: gap of each coarse section, and the bounds
         s = scan_work[k]
+        i = i_lo + k * stride
+        scan_work[_ROW_W_LO * rows + k] = wheel[L.PROFILE_SECOND_DERIVATIVE_MIN, i]
+        scan_work[_ROW_W_HI * rows + k] = wheel[L.PROFILE_SECOND_DERIVATIVE_MAX, i]
         g = _NO_CONTACT
         if 0.0 <= s < top:
             g = scan_work[rows + k] - _rail_height(rail, s)
+            j = np.uint64(s)
+            scan_work[_ROW_R_LO * rows + k] = rail[L.PROFILE_SECOND_DERIVATIVE_MIN, j]
+            scan_work[_ROW_R_HI * rows + k] = rail[L.PROFILE_SECOND_DERIVATIVE_MAX, j]
         else:
             scan_work[k] = -1.0  # outside the rail: no curvature bound for its intervals
+            scan_work[_ROW_R_LO * rows + k] = 0.0
+            scan_work[_ROW_R_HI * rows + k] = 0.0
         scan_work[rows + k] = g
 
     reference = rail_meta[L.RAIL_GAP_REFERENCE]
     level = reference + REPORT_BAND
-    n_store, lowest = _search(
+    n_store, lowest, lowest_j = _search(
         scan_work, rows, n_steps, i_lo, stride, level, level, wheel, w_start, w_step, rail,
         r_start, r_step, pose,
     )  # fmt: skip
     if n_store == 0:
-        # The wheel is in the air: find its closest approach exactly (below the lowest gap seen).
+        # The wheel is in the air: its closest approach, exactly, as the one minimum.
         if lowest >= _NO_CONTACT:
             return 0
-        n_store, lowest = _search(
-            scan_work, rows, n_steps, i_lo, stride, lowest, lowest + 1.0e-12, wheel, w_start,
-            w_step, rail, r_start, r_step, pose,
+        lowest_j, lowest = _closest_approach(
+            scan_work, rows, n_steps, i_lo, stride, lowest, lowest_j, wheel, w_start, w_step,
+            rail, r_start, r_step, pose,
         )  # fmt: skip
+        scan_work[_STORE_BASE] = lowest_j
+        scan_work[_STORE_BASE + 2] = _NO_CONTACT
+        scan_work[_STORE_BASE + 6] = -1
+        n_store = 1
     for i in range(n_store):
+        # Every kept value evaluated again one section at a time: the result then depends only on
+        # which sections are the minima and saddles, not on which pass first evaluated them.
         base = _STORE_BASE + _STORE_FIELDS * i
-        g_star, u_star = _vertex(
-            int(scan_work[base]), scan_work[base + 1], wheel, w_start, w_step, rail, r_start,
-            r_step, pose,
-        )  # fmt: skip
+        j = int(scan_work[base])
+        g = _gap_at_sample(j, wheel, w_start, w_step, rail, r_start, r_step, pose)
+        scan_work[base + 1] = g
+        saddle = int(scan_work[base + 6])
+        if saddle >= 0:
+            scan_work[base + 2] = _gap_at_sample(saddle, wheel, w_start, w_step, rail, r_start,
+                                                 r_step, pose)  # fmt: skip
+        g_star, u_star = _vertex(j, g, wheel, w_start, w_step, rail, r_start, r_step, pose)
         scan_work[base + 3] = g_star
         scan_work[base + 4] = u_star
     _share_depths(scan_work, n_store, reference)

@@ -25,7 +25,8 @@ WHEEL_STEP = 1  # m, grid spacing of the wheel profile
 WHEEL_NOMINAL_RADIUS = 2  # m, rolling radius r0 at the tape circle
 WHEEL_TAPE_LATERAL = 3  # m, lateral distance of the tape circle from the wheelset centre
 WHEEL_FLANGE_ZONE_END = 4  # m, profile lateral below which a point belongs to the flange zone
-WHEEL_META_SIZE = 5
+WHEEL_SECOND_DERIVATIVE_MAX = 5  # 1/m, the largest |d2 height / d lateral2| of the profile
+WHEEL_META_SIZE = 6
 
 # --- rail profile and placement parameters (``rail_meta``) ------------------------------------
 RAIL_START = 0  # m, rail-profile lateral of sample 0
@@ -33,7 +34,8 @@ RAIL_STEP = 1  # m, grid spacing
 RAIL_ORIGIN_LATERAL = 2  # m, side-local track lateral of the rail profile's origin (undeformed)
 RAIL_TORSION_DEPTH = 3  # m, depth below the top of rail of the rail's torsion (roll) axis
 RAIL_GAP_REFERENCE = 4  # m, minimum gap of the centred wheelset at Z = 0 (the paper's dZ_0)
-RAIL_META_SIZE = 5
+RAIL_SECOND_DERIVATIVE_MAX = 5  # 1/m, the largest |d2 height / d lateral2| of the profile
+RAIL_META_SIZE = 6
 
 # --- profile tables: rows of the (3, n) arrays -------------------------------------------------
 PROFILE_HEIGHT = 0  # m: wheel radius increase / rail height (up)

@@ -136,6 +136,12 @@ class WheelRailPair:
         rail_meta[L.RAIL_TORSION_DEPTH] = self.torsion_depth
         object.__setattr__(self, "wheel_table", _table(self.wheel))
         object.__setattr__(self, "rail_table", _table(self.rail))
+        for meta, table, slot in (
+            (wheel_meta, self.wheel_table, L.WHEEL_SECOND_DERIVATIVE_MAX),
+            (rail_meta, self.rail_table, L.RAIL_SECOND_DERIVATIVE_MAX),
+        ):
+            meta[slot] = max(np.max(np.abs(table[L.PROFILE_SECOND_DERIVATIVE_MIN])),
+                             np.max(np.abs(table[L.PROFILE_SECOND_DERIVATIVE_MAX])))  # fmt: skip
         object.__setattr__(self, "wheel_meta", wheel_meta)
         object.__setattr__(self, "rail_meta", rail_meta)
         # dZ_0 of the paper: the centred wheelset at Z = 0 just touches (gap 0 both sides).
