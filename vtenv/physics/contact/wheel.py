@@ -265,9 +265,9 @@ def wheel_contact_trig(
 ):
     """:func:`wheel_contact` given cos and sin of the wheelset's roll and yaw (track frame), so
     that both wheels of a wheelset share them; ``scan_work``, ``creep_state`` and ``relax`` as
-    there, required. ``creep_state[k]`` holds zone k's creep forces of the last call: relaxed
-    from them when ``relax[RELAX_DT] > 0`` and CP_RELAXATION is on, else set to the steady ones;
-    zero for a zone out of contact.
+    there, required. ``creep_state[k]`` holds slot k's creep forces of the last call and where
+    its patch was (:func:`_slots_of_patches`): relaxed from them when ``relax[RELAX_DT] > 0``
+    and CP_RELAXATION is on, else set to the steady ones; zero for a slot out of contact.
 
     Compiled without NRT (``_nrt=False``; FASTSIM, which allocates, goes through
     :func:`_fastsim`): numba then emits no reference counting on the nine arrays, their views
