@@ -15,7 +15,11 @@ maximum, the steps run and the termination cause. Per (track, dt): the max of th
 median p99, the worst max / p99; per (track, seed): the change of the maximum between the two
 steps, |max(dt1) - max(dt2)| / max(dt1), dt1 the first of ``--dts``. Verdict against the
 issue's expectations: max <= 2 x p99 on every run, and the maximum within 15 % between the
-two steps on every seed.
+two steps on every seed. Against the latter, each seed also runs at the first step with the
+leading wheelset moved 1 nm laterally after the reset (``--perturbation-m``): the maximum of a
+flange-to-flange limit cycle is one flange impact of a chaotic motion, and the change that a
+nanometre makes without any change of the model (``median_perturbation_change``,
+``worst_perturbation_change``) is the yardstick for the change the step makes.
 
 Safety terminations are off by default (``--safety-rules off``: ``yq_limit`` and
 ``flange_climb_yq`` 1e9, ``lift_off_fraction`` 0), so every passive episode runs its full
@@ -67,6 +71,7 @@ from _common import table, write  # noqa: E402
 import vtenv  # noqa: E402,F401  (registers the ids)
 from vtenv.env.config import EnvConfig  # noqa: E402
 from vtenv.env.monitors import SafetyMonitor  # noqa: E402
+from vtenv.physics.vehicle import layout as V  # noqa: E402
 
 ENV_ID = "vtenv/YawDamper-v0"
 SPEED_KMH = 400.0
@@ -101,8 +106,9 @@ def git_commit() -> dict:
             else None}  # fmt: skip
 
 
-def run_episode(env, seed: int, duration: float, keep_samples: bool) -> dict:
-    """One passive episode: per-step maxima, the default rules' verdict, its wall time."""
+def run_episode(env, seed: int, duration: float, keep_samples: bool, kick: float = 0.0) -> dict:
+    """One passive episode: per-step maxima, the default rules' verdict, its wall time.
+    ``kick`` (m) moves the leading wheelset laterally after the reset."""
     u = env.unwrapped
     defaults = EnvConfig()
     shadow = SafetyMonitor(u.static_wheel_load, defaults.yq_limit, defaults.flange_climb_yq,
@@ -111,6 +117,8 @@ def run_episode(env, seed: int, duration: float, keep_samples: bool) -> dict:
     zero = np.zeros(env.action_space.shape, np.float32)
     start = time.perf_counter()
     _, info = env.reset(seed=seed)
+    if kick:
+        u.sim.perturb(V.WHEELSETS[0], V.LATERAL, kick)
     shadow.reset(u.episode_speed)
     y_max, times, fy, fz = [], [], [], []
     rule_cause, rule_time = None, None
@@ -166,6 +174,14 @@ def main() -> int:
     parser.add_argument("--dts", type=float, nargs="+", default=list(DTS),
                         help="physics steps dt_s (s); the first is the reference")  # fmt: skip
     parser.add_argument("--duration", type=float, default=6.0, help="episode length (s)")
+    parser.add_argument(
+        "--perturbation-m",
+        type=float,
+        default=1e-9,
+        help="also run each seed at the first step with the leading wheelset "
+        "moved laterally by this (m): the change of the maximum without "
+        "any change of the model, to read the step change against (0: off)",
+    )
     parser.add_argument("--safety-rules", choices=("off", "env"), default="off",
                         help="off: full episodes (default); env: the env's rules")  # fmt: skip
     parser.add_argument("--dump-worst", type=Path, default=None, metavar="FILE.npz")
@@ -178,6 +194,7 @@ def main() -> int:
     bench_start = time.perf_counter()
 
     runs, compile_s, worst, worst_trace = [], {}, None, None
+    perturbed = []
     env_info = {}
     for track in args.tracks:
         for j, dt in enumerate(args.dts):
@@ -206,6 +223,17 @@ def main() -> int:
                       f"x{row['max_over_p99']:.2f}, {row['steps']} steps, "
                       f"{row['termination'] or 'complete'}{rule}, {row['wall_s']:.1f} s wall",
                       flush=True)  # fmt: skip
+            if j == 0 and args.perturbation_m > 0.0:
+                # The same step, the leading wheelset moved by a nanometre: how much the maximum
+                # of a flange-to-flange limit cycle changes without any change of the model.
+                for seed in seeds:
+                    row, _ = run_episode(env, seed, args.duration, False, args.perturbation_m)
+                    perturbed.append({"track": track, "dt_s": u.dt, **row})
+                    print(
+                        f"  {track:8s} dt {u.dt:g}  seed {seed}, +{args.perturbation_m:g} m: "
+                        f"max {row['max_kN']:7.0f} kN, p99 {row['p99_kN']:5.0f} kN",
+                        flush=True,
+                    )
             env.close()
 
     # --- aggregates ------------------------------------------------------------------------
@@ -240,6 +268,18 @@ def main() -> int:
                     row["worst_step_change"] = max(changes.values())
                     row["median_step_change"] = statistics.median(changes.values())
                     row["seeds_within_15pct"] = sum(c <= STEP_CHANGE for c in changes.values())
+        if perturbed:
+            kicked = {r["seed"]: r for r in perturbed if r["track"] == track}
+            spread = {s: abs(per_dt[dt_ref][s]["max_kN"] - kicked[s]["max_kN"])
+                      / per_dt[dt_ref][s]["max_kN"] for s in seeds}  # fmt: skip
+            for row in summary:
+                if row["track"] == track and row["dt_s"] != dt_ref:
+                    row["perturbation_change_per_seed"] = {str(s): c for s, c in spread.items()}
+                    row["worst_perturbation_change"] = max(spread.values())
+                    row["median_perturbation_change"] = statistics.median(spread.values())
+                    row["perturbed_median_p99_kN"] = statistics.median(
+                        kicked[s]["p99_kN"] for s in seeds
+                    )
     for row in summary:
         ratio_ok = row["runs_max_within_2x_p99"] == row["seeds"]
         step_ok = row.get("seeds_within_15pct", row["seeds"]) == row["seeds"]
@@ -277,7 +317,10 @@ def main() -> int:
                    ("runs_max_within_2x_p99", "<= 2x p99", "d"),
                    ("worst_step_change", "worst step change", ".1%"),
                    ("median_step_change", "median step change", ".1%"),
-                   ("seeds_within_15pct", "<= 15 %", "d"), ("verdict", "verdict", "s")]  # fmt: skip
+                   ("seeds_within_15pct", "<= 15 %", "d"),
+                   ("median_perturbation_change", "median 1 nm change", ".1%"),
+                   ("worst_perturbation_change", "worst 1 nm change", ".1%"),
+                   ("verdict", "verdict", "s")]  # fmt: skip
     print(table(summary, sum_columns))
     print(f"issue 12's expectations (max <= {MAX_OVER_P99:g} x p99 on every run, max within "
           f"{STEP_CHANGE:.0%} between the steps on every seed): "
@@ -297,7 +340,8 @@ def main() -> int:
         "env_id": ENV_ID, **env_info, "git": git_commit(), "speed_kmh": SPEED_KMH,
         "mode": "hybrid", "action": "zero (passive yaw dampers only)",
         "episode_length_s": args.duration, "seeds": seeds, "tracks": args.tracks,
-        "dts_s": args.dts, "reference_dt_s": dt_ref,
+        "dts_s": args.dts, "reference_dt_s": dt_ref, "perturbation_m": args.perturbation_m,
+        "perturbed_runs": perturbed,
         "safety_rules": args.safety_rules, "safety_options": rules,
         "measure": "info['lateral_force_max_n'] per control step (max |Y| of 8 wheels over "
                    "the step's 1 kHz samples), kN; p99 over the control steps",

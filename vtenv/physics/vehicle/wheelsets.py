@@ -30,8 +30,8 @@ WO_VERTICAL_FORCE = 1  # N, rail on wheel, track frame Z
 WO_LONGITUDINAL_FORCE = 2  # N
 WO_NORMAL_FORCE = 3  # N, sum over patches
 WO_CONTACT_ANGLE = 4  # rad, of the most loaded patch (side-local)
-WO_PATCHES = 5  # number of patches in contact
-WO_FLANGE_FORCE = 6  # N, normal force of the flange-zone patch
+WO_PATCHES = 5  # number of patches in contact (0 to MAX_PATCHES)
+WO_FLANGE_FORCE = 6  # N, normal force of the patches on the flange (FLANGE_ZONE), summed
 WO_COLUMNS = 7
 
 
