@@ -10,7 +10,8 @@ calls (and inlines) from another module does, so an edited contact kernel would 
 running inside a cached vehicle kernel. The cache therefore lives in a directory named by a
 fingerprint of every source file of the package (``<base>/vtenv-<fingerprint>``, base
 ``$NUMBA_CACHE_DIR`` or ``$XDG_CACHE_HOME/vtenv/numba``, default ``~/.cache/vtenv/numba``): any
-edit starts a fresh cache, and only the few most recent fingerprints are kept.
+edit starts a fresh cache, and of the older fingerprints only the three most recent, or those
+used within a day, are kept.
 """
 
 from __future__ import annotations
@@ -18,12 +19,15 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import time
 from pathlib import Path
 
 import numba
 
-#: Cache directories of earlier source fingerprints kept beside the current one.
+#: Cache directories of earlier source fingerprints kept beside the current one; older ones go
+#: once unused for a day.
 _KEEP_OLD_CACHES = 3
+_STALE_AFTER_S = 86_400.0
 
 
 def source_fingerprint() -> str:
@@ -51,8 +55,10 @@ def _use_fingerprinted_cache() -> None:
         os.utime(directory)
         older = sorted((d for d in directory.parent.glob("vtenv-*") if d != directory),
                        key=lambda d: d.stat().st_mtime)  # fmt: skip
+        day_ago = time.time() - _STALE_AFTER_S
         for stale in older[:-_KEEP_OLD_CACHES] if _KEEP_OLD_CACHES else older:
-            shutil.rmtree(stale, ignore_errors=True)
+            if stale.stat().st_mtime < day_ago:  # never one another process may be using
+                shutil.rmtree(stale, ignore_errors=True)
     except OSError:
         return  # an unwritable home: numba's own locator (next to the sources) still works
     numba.config.CACHE_DIR = str(directory)
