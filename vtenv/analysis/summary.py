@@ -44,9 +44,10 @@ the rails, track frame) band-passed to f0 +/- 2 Hz (zero-phase Butterworth, as
 then the r.m.s. over a centred 100 m sliding window of track; each wheelset is assessed at its own
 f0 (a wheelset that does not hunt gets the frequency of whatever excites it, and a small r.m.s.).
 Its limit is half the Prud'homme limit (UIC 518 / EN 14363). A freight wagon's three-piece bogie
-has no rigid frame and its bolster's lateral acceleration, filtered by springs and wedges, stays
-below the passenger-car criterion's 8 m/s^2 while the wheelsets hunt flange to flange (5.7-7.9
-m/s^2 band-passed, the rule firing in none of five 20 s runs of the empty C62 at 78 km/h), so for a
+has no rigid frame and its bolster's lateral acceleration, filtered by springs and wedges, does
+not meet the passenger-car criterion (six successive peaks of 8 m/s^2) while the wheelsets hunt
+flange to flange (band-passed peaks 4.5-9.6 m/s^2, the rule firing in none of five 20 s runs of
+the empty C62 at 78 km/h), so for a
 wagon ``hunting_detected`` is true when either criterion is; the passenger car keeps the peak-count
 rule alone.
 
