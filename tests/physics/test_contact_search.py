@@ -86,7 +86,7 @@ def mismatches(pair, side, states):
     oracle: BruteForce = brute_force(pair, side, states)
     patches = kernel_patches(pair, side, states)
     filled = patches[:, :, L.IN_SEARCH] > 0.5
-    deepest = np.where(filled, patches[:, :, L.LOCAL_GAP], np.inf).min(axis=1)
+    deepest = np.where(filled, patches[:, :, L.GAP], np.inf).min(axis=1)
     # only states that penetrate (or nearly) are compared: a wheel in the air reports its
     # closest approach, checked too, but a wheel beyond the rail's edge has nothing to find
     compared = oracle.deepest < 1.0

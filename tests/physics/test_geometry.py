@@ -40,7 +40,7 @@ def test_centred_wheelset_just_touches_both_rails(s1002):
         k = deepest(patch)
         assert patch[k, L.IN_SEARCH] == 1.0
         assert abs(patch[k, L.GAP]) < 1e-12  # the paper's dZ_0 removed
-        assert patch[k, L.WATER_LEVEL] == 0.0
+        assert patch[k, L.FORCE_SHARE] == 1.0
 
 
 def test_cone_with_roll_held_has_exact_rolling_radius_difference(cone):
@@ -96,8 +96,8 @@ def test_two_point_contact_at_flange_not_near_centre():
     On S1002/UIC60 at 1:20, at y ~ 6.4 mm the flange (~70 deg) touches while the tread is a
     genuine second minimum about 0.9 mm off: with the wheelset pressed 0.95 mm onto the rail
     beyond its rigid contact, the flange patch and a tread patch (< 15 deg) both penetrate. (The
-    throat between them is then below the rail too: one region, whose depth above the throat
-    the two patches share.) Never near the centre. On 1:40 the
+    throat between them is then below the rail too: one region, whose force the two patches
+    share.) Never near the centre. On 1:40 the
     pair never separates into two minima (test_s1002_flange_contact_is_continuous)."""
     pair = mount("S1002", "UIC60", "1/20")
     guess = (0.0, 0.0)
@@ -114,8 +114,8 @@ def test_two_point_contact_at_flange_not_near_centre():
             flange = loaded[np.argmax(angles)]
             tread = loaded[np.argmin(angles)]
             assert flange[L.FLANGE_ZONE] == 1.0 and tread[L.FLANGE_ZONE] == 0.0
-            # one region: its depth above the saddle is shared, both counting from below zero
-            assert flange[L.WATER_LEVEL] < 0.0 and tread[L.WATER_LEVEL] < 0.0
+            # one region: both carry a share of their Hertz force
+            assert 0.0 < flange[L.FORCE_SHARE] < 1.0 and 0.0 < tread[L.FORCE_SHARE] < 1.0
             assert flange[L.GAP] < tread[L.GAP] < 0.0
             break
     assert onset is not None, "expected loaded tread and flange patches at large shift"

@@ -24,13 +24,14 @@ section, as a brute-force scan gives them (tests/physics/test_contact_search.py)
 search from the previous contact point would miss the contact-point jumps of real profile pairs
 (S1002 on UIC60 has one within a few tenths of a millimetre of the centred position).
 
-Each minimum in a region of penetration of its own has the paper's penetration (minus its gap).
-Minima that share a region (a conformal tread, the S1002/UIC60 jump, a throat below the rail)
-share its depth above their saddle in proportion to their depths below it (:func:`_share_depths`):
-two-point contact (tread + flange, separate regions) is then the paper's, and the wheel's total
-normal force stays continuous when a region splits in two, two merge, a minimum appears on a
-region's flank, or two minima exchange which is deepest. Up to MAX_PATCHES minima are kept, the
-most penetrating first.
+Each minimum's penetration is the paper's (its vertical gap). A minimum alone in its region of
+penetration carries all its Hertz force: two-point contact (tread + flange, separate regions) is
+the paper's. Minima that share a region (a conformal tread, the S1002/UIC60 jump, a throat below
+the rail) carry shares of theirs (:func:`_share_forces`): about one patch's force while their
+saddle is shallow, both patches' as it deepens towards the rail, so that the wheel's total normal
+force stays continuous when a region splits in two, two merge, a minimum appears on a region's
+flank, or two minima exchange which is deepest. Up to MAX_PATCHES minima are kept, those of the
+largest force first.
 
 The coarse scan runs in two passes over a small work array: the trace-line points of all
 sections, from per-call coefficients (:func:`_scan_coefficients`), in a branch-free loop that
@@ -79,7 +80,7 @@ _FINE_CHUNK = 16  # sections of an interval's fine scan evaluated together
 # minima kept per call: sample, gap, saddle on the left, refined gap, refined u, depth, the
 # saddle's sample
 _STORE_ENTRIES = 16
-_STORE_FIELDS = 7
+_STORE_FIELDS = 7  # (field 5: the force share)
 _FINE_BASE = _SCAN_ROWS * SCAN_SECTIONS
 _STACK_BASE = _FINE_BASE + 2 * _FINE_CHUNK  # the depth sharing's stack: 4 per entry
 _STORE_BASE = _STACK_BASE + 4 * _STORE_ENTRIES
@@ -492,65 +493,57 @@ def _lowest(work, lo, hi):
     return low
 
 
-@njit(inline="always")
-def _effective_gap(work, i, reference):
-    """Kept minimum i's gap for the normal contact: minus its share of the depth when it
-    penetrates, its gap above the rail when it does not (relative to the reference gap)."""
-    local = work[_entry(i, 3)] - reference
-    return -work[_entry(i, 5)] if local < 0.0 else local
-
-
 @njit(_nrt=False)
-def _share_depths(work, n_store, reference):
-    """Each kept minimum's penetration depth (field 5 of its entry), so that the wheel's total
-    normal force is continuous however the minima and their regions change.
+def _share_forces(work, n_store, reference):
+    """Each kept minimum's share of its Hertz force (field 5 of its entry), so that the wheel's
+    total normal force is continuous however the minima and their regions change, and a region
+    carries about one patch's force while its minima are barely apart.
 
     The minima lie in lateral order with the highest gap between neighbours (field 2, the saddle
-    on the left of each). A stretch of minima under a ceiling c (the rail, ``reference``, for
-    the whole wheel) splits at its highest saddle s into two basins. When s is below c, the
-    depth from c down to s belongs to both basins, plus any depth D handed down from above:
-    it is shared between them in proportion to their depths below s (the lowest gap of each),
-    and each basin is split again under ceiling s. A minimum alone under ceiling c gets c - g
-    plus its share. When s is at or above c the basins are separate (D is shared by their
-    depths below c). Each share is continuous in the gaps: when a basin's depth below s
-    vanishes (a minimum merging into its saddle, or just born on a flank) its share goes to
-    zero; when s rises through c the shared depth vanishes; when two minima exchange which is
-    deepest nothing jumps. Separate regions get exactly their own depths (the paper's
-    two-point contact). The stretches wait on a stack in the work array (one entry per
-    minimum at most)."""
+    on the left of each). A stretch of minima splits at its highest saddle s into two basins, of
+    depths d_L and d_R below the rail (their lowest gaps) and p_L, p_R below the saddle. With
+    D = the saddle's depth below the rail (0 when it is above: separate regions), the basins are
+    merged to the degree m = D / min(d_L, d_R): 0 for separate regions, 1 when the shallower
+    basin's minimum is at the saddle (just born, or about to vanish). Each basin's minima carry
+    (1 - m) + m p / (p_L + p_R) of what they carry in the stretch, and the basins split again.
+    Each factor is continuous in the gaps and symmetric between the basins, so the total force
+    is continuous when a minimum is born or vanishes (its share goes to zero), when the saddle
+    rises above the rail (the shares go to one: the paper's two-point contact), and when two
+    minima exchange which is deepest. Each patch's own penetration is its vertical gap (the
+    paper's). The stretches wait on a stack in the work array (one entry per minimum at most)."""
     sp = _STACK_BASE
     work[sp] = 0
     work[sp + 1] = n_store - 1
-    work[sp + 2] = reference
-    work[sp + 3] = 0.0
+    work[sp + 2] = 1.0
     sp += 4
     while sp > _STACK_BASE:
         sp -= 4
         lo = int(work[sp])
         hi = int(work[sp + 1])
-        ceiling = work[sp + 2]
-        handed = work[sp + 3]
+        share = work[sp + 2]
         if lo == hi:
-            work[_entry(lo, 5)] = ceiling - work[_entry(lo, 3)] + handed
+            work[_entry(lo, 5)] = share
             continue
         split = lo + 1  # the highest saddle inside (the leftmost of equal ones)
         for i in range(lo + 2, hi + 1):
             if work[_entry(i, 2)] > work[_entry(split, 2)]:
                 split = i
-        saddle = work[_entry(split, 2)]
-        level = min(saddle, ceiling)
-        left = max(level - _lowest(work, lo, split - 1), 0.0)
-        right = max(level - _lowest(work, split, hi), 0.0)
-        shared = handed + max(ceiling - saddle, 0.0)
-        weight = 0.5 if left + right <= 0.0 else left / (left + right)
+        saddle = reference - work[_entry(split, 2)]  # depth below the rail, < 0 above it
+        left = reference - _lowest(work, lo, split - 1)
+        right = reference - _lowest(work, split, hi)
+        shallower = min(left, right)
+        merged = 0.0
+        if saddle > 0.0 and shallower > 0.0:
+            merged = min(saddle / shallower, 1.0)
+        below_left = max(left - saddle, 0.0)
+        below_right = max(right - saddle, 0.0)
+        weight = 0.5 if below_left + below_right <= 0.0 else below_left / (below_left + below_right)
         work[sp] = split
         work[sp + 1] = hi
-        work[sp + 2] = level
-        work[sp + 3] = (1.0 - weight) * shared
+        work[sp + 2] = share * ((1.0 - merged) + merged * (1.0 - weight))
         work[sp + 4] = lo
         work[sp + 5] = split - 1
-        work[sp + 6] = level
-        work[sp + 7] = weight * shared
+        work[sp + 6] = share * ((1.0 - merged) + merged * weight)
         sp += 8
 
 
@@ -686,7 +679,6 @@ def wheel_rail_geometry_trig(
         for f in range(L.GEOMETRY_SIZE):
             patch[k, f] = 0.0
         patch[k, L.GAP] = _NO_CONTACT
-        patch[k, L.LOCAL_GAP] = _NO_CONTACT
     if i_hi <= i_lo:
         return 0
 
@@ -749,20 +741,22 @@ def wheel_rail_geometry_trig(
         g_star, u_star = _vertex(j, g, wheel, w_start, w_step, rail, r_start, r_step, pose)
         scan_work[base + 3] = g_star
         scan_work[base + 4] = u_star
-    _share_depths(scan_work, n_store, reference)
+    _share_forces(scan_work, n_store, reference)
 
-    # Keep the MAX_PATCHES most penetrating minima (then the nearest to the rail).
+    # Keep the MAX_PATCHES minima of the largest force (share times depth^1.5), then the nearest
+    # to the rail.
     chosen = 0  # bit i: store entry i is kept
     for _ in range(min(n_store, L.MAX_PATCHES)):
         best = -1
-        best_gap = math.inf
+        best_rank = math.inf
         for i in range(n_store):
             if chosen & (1 << i):
                 continue
-            effective = _effective_gap(scan_work, i, reference)
-            if effective < best_gap:
+            local = scan_work[_entry(i, 3)] - reference
+            rank = local if local >= 0.0 else -scan_work[_entry(i, 5)] * (-local) ** 1.5
+            if rank < best_rank:
                 best = i
-                best_gap = effective
+                best_rank = rank
         chosen |= 1 << best
     flange_end = wheel_meta[L.WHEEL_FLANGE_ZONE_END]
     k = 0
@@ -772,9 +766,8 @@ def wheel_rail_geometry_trig(
         base = _STORE_BASE + _STORE_FIELDS * i
         u_star = scan_work[base + 4]
         _, point = _point_at(u_star, wheel, w_start, w_step, rail, r_start, pose)
-        local_gap = scan_work[base + 3] - reference
         _fill_patch(
-            patch, k, u_star, point, local_gap, _effective_gap(scan_work, i, reference),
+            patch, k, u_star, point, scan_work[base + 3] - reference, scan_work[base + 5],
             u_star <= flange_end, side, rail, r_start, r_step, rr, pose,
         )  # fmt: skip
         k += 1
@@ -782,19 +775,18 @@ def wheel_rail_geometry_trig(
 
 
 @njit(_nrt=False)
-def _fill_patch(patch, k, u, point, local_gap, effective_gap, on_flange, side, rail, r_start,
-                r_step, rail_roll, pose):  # fmt: skip
+def _fill_patch(patch, k, u, point, gap, force_share, on_flange, side, rail, r_start, r_step,
+                rail_roll, pose):  # fmt: skip
     """Contact point, angles, rolling radius and relative curvatures of the minimum at ``u``.
 
-    ``point`` as returned by :func:`_point_at`; ``local_gap`` (the vertical gap there) and
-    ``effective_gap`` (for the normal contact) relative to the reference gap.
+    ``point`` as returned by :func:`_point_at`; ``gap`` the vertical gap there relative to the
+    reference gap; ``force_share`` that of :func:`_share_forces`.
     """
     wh, ws, w2, dx, dy, dz, r, v = point
     inside, rh, rs, r2 = _hermite(rail, r_start, r_step, v)
     patch[k, L.IN_SEARCH] = 1.0
-    patch[k, L.GAP] = effective_gap
-    patch[k, L.LOCAL_GAP] = local_gap
-    patch[k, L.WATER_LEVEL] = local_gap - effective_gap
+    patch[k, L.GAP] = gap
+    patch[k, L.FORCE_SHARE] = force_share
     patch[k, L.FLANGE_ZONE] = 1.0 if on_flange else 0.0
     patch[k, L.WHEEL_LATERAL] = u
     patch[k, L.RAIL_LATERAL] = v

@@ -64,9 +64,8 @@ BOUND_HALF_WIDTH = 0.6e-3  # m: half the coarse scan's 1 mm step and a margin
 MAX_PATCHES = 4
 
 IN_SEARCH = 0  # 1.0 when this slot holds a minimum the search found, else 0.0
-# m, the patch's effective gap: minus its penetration depth (< 0 means compression), which for
-# a region of penetration of its own is the vertical gap minus the reference gap (the paper's
-# dZ - dZ_0); see WATER_LEVEL. Above the rail, the vertical gap itself.
+# m, vertical gap at the patch's minimum minus the reference gap (the paper's dZ - dZ_0); < 0
+# means compression (the patch's penetration).
 GAP = 1
 WHEEL_LATERAL = 2  # m, wheel-profile lateral of the contact point
 RAIL_LATERAL = 3  # m, rail-profile lateral of the contact point (rail-local)
@@ -79,14 +78,15 @@ ROLLING_RADIUS = 9  # m, radius of the wheel circle through the contact point
 CURVATURE_A = 10  # 1/m, relative curvature in the rolling direction, 0.5 * sum
 CURVATURE_B = 11  # 1/m, relative curvature in the lateral direction, 0.5 * sum
 RAIL_TRACK_LATERAL = 12  # m, side-local track lateral of the contact point
-# m, the level from which this patch's penetration counts (LOCAL_GAP - GAP): 0 for a minimum
-# alone in its region of penetration; for minima sharing a region, the region's depth above
-# their saddles is shared between them (geometry._share_depths), which keeps the wheel's total
-# normal force continuous when a region splits, merges, grows a minimum or changes its deepest.
-WATER_LEVEL = 13
-LOCAL_GAP = 14  # m, vertical gap at the patch's minimum minus the reference gap (GAP + WATER_LEVEL)
-FLANGE_ZONE = 15  # 1.0 when the contact point is on the flange (wheel lateral <= flange zone end)
-GEOMETRY_SIZE = 16
+# -, the share of its Hertz force the patch carries, in (0, 1]: 1 for a minimum alone in its region
+# of penetration; minima that share a region (a conformal tread, the S1002/UIC60 jump, a throat
+# below the rail) carry part of theirs, so that the region's force is about one patch's when its
+# saddle is shallow and both patches' when it is deep (geometry._share_forces). It keeps the
+# wheel's total normal force continuous when regions split, merge, grow a minimum or exchange
+# which is deepest.
+FORCE_SHARE = 13
+FLANGE_ZONE = 14  # 1.0 when the contact point is on the flange (wheel lateral <= flange zone end)
+GEOMETRY_SIZE = 15
 
 # --- one wheel's full contact result, appended to the geometry slots of ``patch`` --------------
 NORMAL_APPROACH = GEOMETRY_SIZE + 0  # m, compression along the normal (eqs 2-4); 0 if separated

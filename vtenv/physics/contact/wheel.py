@@ -6,7 +6,8 @@ For each patch (a penetrating minimum of the vertical gap along the trace line, 
 
 1. compression: the vertical interpenetration -gap (eq 2, the reference gap dZ_0 already
    removed) projected onto the contact normal (eqs 3, 4) gives the normal approach;
-2. normal force and ellipse: Hertz from the local curvatures, or the paper's G law (eq 1);
+2. normal force and ellipse: Hertz from the local curvatures, or the paper's G law (eq 1),
+   times the patch's FORCE_SHARE when it shares its region of penetration (geometry.py);
 3. creepages from the full relative velocities (eqs 5-14, creepage.py);
 4. creep forces: Kalker linear + saturation or FASTSIM (creep.py), never above mu N, relaxed
    towards their steady value when the caller keeps a creep state (see :func:`_relaxed_creep`);
@@ -312,6 +313,15 @@ def wheel_contact_trig(
         )
         if not normal_force > 0.0:
             continue
+        share = patch[k, L.FORCE_SHARE]
+        if share < 1.0:  # a minimum that shares its region: its part of the Hertz force, and
+            # the ellipse that part gives (Hertz: a, b ~ N^(1/3))
+            normal_force *= share
+            scale = share ** (1.0 / 3.0)
+            a *= scale
+            b *= scale
+            if not normal_force > 0.0:
+                continue
         in_contact += 1
         slots_used |= 1 << slot
         rx = patch[k, L.OFFSET_X]
