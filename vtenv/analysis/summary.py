@@ -46,7 +46,7 @@ f0 (a wheelset that does not hunt gets the frequency of whatever excites it, and
 Its limit is half the Prud'homme limit (UIC 518 / EN 14363). A freight wagon's three-piece bogie
 has no rigid frame and its bolster's lateral acceleration, filtered by springs and wedges, does
 not meet the passenger-car criterion (six successive peaks of 8 m/s^2) while the wheelsets hunt
-flange to flange (band-passed peaks 4.5-9.6 m/s^2, the rule firing in none of five 20 s runs of
+flange to flange (band-passed peaks 4.6-12.6 m/s^2, the rule firing in none of five 20 s runs of
 the empty C62 at 78 km/h), so for a
 wagon ``hunting_detected`` is true when either criterion is; the passenger car keeps the peak-count
 rule alone.
