@@ -1,7 +1,7 @@
 """Contact evaluations per second for one wheel (geometry + normal + creep), S1002 on UIC60 1:40.
 
 Each evaluation is what the vehicle model does per wheel per time step: the trace-line search
-of both zones, the normal force, the creepages from the velocities and the creep forces. The
+for every penetration, the normal force, the creepages from the velocities and the creep forces. The
 states sweep the wheelset over +-6 mm lateral with yaw, roll and velocities so that the contact
 point moves over the tread (and across the S1002/UIC60 jump) as in a hunting run. Compile time
 (first call, cache cleared for this process by a private NUMBA_CACHE_DIR) is reported apart.
@@ -185,7 +185,7 @@ def main() -> int:
     states = hunting_states()
     t = KALKER_TABLE
     arrays = (pair.wheel_table, pair.wheel_meta, pair.rail_table, pair.rail_meta)
-    rows = [measure("geometry only (trace line, both zones)",
+    rows = [measure("geometry only (trace line search)",
                     lambda n: _sweep_geometry(n, states, *arrays), args.evaluations)]  # fmt: skip
     for label, model in (
         ("geometry + Hertz + Kalker/SHE (default)", ContactModel()),

@@ -15,12 +15,12 @@ The search finds every local minimum of the gap along the trace line that penetr
 of its parabola. A coarse scan (1 mm) gives the gap at every tenth section; between two scanned
 sections the gap cannot dip by more than M H^2 / 8, nor turn (have a minimum) unless the two
 gaps differ by less than M H^2, where H is their distance and M bounds the gap's second
-derivative there (from the profiles' tabulated bounds, row PROFILE_SECOND_DERIVATIVE_BOUND).
-Every interval that could hold a penetrating minimum is bisected with the same two tests until
-it is one grid step long, so no penetration is lost however narrow (a flange flank's patch is a
-few tenths of a millimetre wide) and wherever it is (at the rail's edge, or between what used to
-be the tread and flange zones): the minima found are exactly those of the gap on every grid
-section, as a brute-force scan gives them (tests/physics/test_contact_search.py). A purely local
+derivative there (from the profiles' tabulated ranges, rows PROFILE_SECOND_DERIVATIVE_MIN and
+_MAX). Every interval that could hold a penetrating minimum by these two tests is scanned section
+by section, so no penetration is lost however narrow (a flange flank's patch is a few tenths of
+a millimetre wide) and wherever it is (at the rail's edge, or between what used to be the tread
+and flange zones): the minima found are exactly those of the gap on every grid section, as a
+brute-force scan gives them (tests/physics/test_contact_search.py). A purely local
 search from the previous contact point would miss the contact-point jumps of real profile pairs
 (S1002 on UIC60 has one within a few tenths of a millimetre of the centred position).
 
@@ -77,12 +77,12 @@ SCAN_SECTIONS = 256
 _SCAN_ROWS = 7
 _ROW_S, _ROW_GAP, _ROW_W_LO, _ROW_W_HI, _ROW_R_LO, _ROW_R_HI, _ROW_SCAN = 0, 1, 2, 3, 4, 5, 6
 _FINE_CHUNK = 16  # sections of an interval's fine scan evaluated together
-# minima kept per call: sample, gap, saddle on the left, refined gap, refined u, depth, the
-# saddle's sample
+# minima kept per call: sample, gap, saddle on the left, refined gap, refined u, force share,
+# the saddle's sample
 _STORE_ENTRIES = 16
-_STORE_FIELDS = 7  # (field 5: the force share)
+_STORE_FIELDS = 7
 _FINE_BASE = _SCAN_ROWS * SCAN_SECTIONS
-_STACK_BASE = _FINE_BASE + 2 * _FINE_CHUNK  # the depth sharing's stack: 4 per entry
+_STACK_BASE = _FINE_BASE + 2 * _FINE_CHUNK  # the force sharing's stack: 4 per entry
 _STORE_BASE = _STACK_BASE + 4 * _STORE_ENTRIES
 #: Length of the ``scan_work`` array (float64) of :func:`wheel_rail_geometry`.
 SCAN_WORK_SIZE = _STORE_BASE + _STORE_FIELDS * _STORE_ENTRIES
@@ -283,7 +283,7 @@ def _scan_coefficients(i_lo, stride, w_start, w_step, r_start, pose):
 
 
 @njit(inline="always")
-def _scan_flags(work, rows, n_steps, stride, w_step, r_step, r0_k2, level, w_max, r_max):
+def _scan_flags(work, rows, n_steps, stride, w_step, r_step, level, pose):
     """For each coarse interval k (sections k and k + 1), whether the gap could hold a minimum
     below ``level`` that neither end shows (``work[ROW_SCAN]``: 1.0, then the interval is
     scanned section by section).
@@ -300,8 +300,11 @@ def _scan_flags(work, rows, n_steps, stride, w_step, r_step, r0_k2, level, w_max
     _EDGE_MARGIN of the level (the gap can fall at any slope towards the edge); one with no
     bound (a stride longer than the profiles' windows, or an odd mapping onto the rail) is
     scanned whenever it could reach the level at all. The same bound from the profiles' largest
-    second derivatives (``w_max``, ``r_max``) clears most intervals before the local one is
-    looked up."""
+    second derivatives clears most intervals before the local one is looked up."""
+    # the yaw term: k2 = (sin(psi) cos(phi))^2 of the trace line's root
+    r0_k2 = pose[_P_R0] * (pose[_P_SIN_PSI] * pose[_P_COS_PHI]) ** 2
+    w_max = pose[_P_W2_MAX]
+    r_max = pose[_P_R2_MAX]
     length2 = (stride * w_step) ** 2
     most = (_BOUND_SAFETY + _CROSS_FRACTION) * (w_max + r_max) + r0_k2 * w_max * w_max
     quick = 0.125 * most * length2
@@ -333,6 +336,12 @@ def _scan_flags(work, rows, n_steps, stride, w_step, r_step, r0_k2, level, w_max
 
 
 @njit(inline="always")
+def _entry(i, field):
+    """Index in the work array of field ``field`` of kept minimum ``i``."""
+    return _STORE_BASE + _STORE_FIELDS * i + field
+
+
+@njit(inline="always")
 def _emit(work, state, j, g, store_level):
     """The search's bookkeeping for the next section (sample ``j``, gap ``g``) in lateral order.
 
@@ -345,16 +354,17 @@ def _emit(work, state, j, g, store_level):
     prev_j, prev_g, prev2_g, run_max, run_j, n_store, lowest, lowest_j = state
     if prev_g <= prev2_g and prev_g < g and prev_g < store_level:
         if n_store < _STORE_ENTRIES:
-            base = _STORE_BASE + _STORE_FIELDS * n_store
+            base = _entry(n_store, 0)
             work[base] = prev_j
+            work[base + 1] = prev_g
             work[base + 2] = run_max
             work[base + 6] = run_j
             n_store += 1
         else:  # full (a profile rippled at the grid scale): keep the lower of the last two
-            base = _STORE_BASE + _STORE_FIELDS * (n_store - 1)
+            base = _entry(n_store - 1, 0)
             if prev_g < work[base + 1]:
                 work[base] = prev_j
-        work[base + 1] = min(prev_g, work[base + 1]) if n_store == _STORE_ENTRIES else prev_g
+                work[base + 1] = prev_g
         run_max = -_NO_CONTACT
         run_j = -1
     elif prev_g > run_max:
@@ -372,7 +382,7 @@ def _fine_scan(work, state, a, b, store_level, wheel, w_start, w_step, r_start, 
 
     The interior sections go through the coarse scan's two passes (stride 1, chunks of
     _FINE_CHUNK): independent evaluations that the processor overlaps, several times cheaper
-    than the same number of dependent ones (a bisection's)."""
+    than the same number of dependent ones."""
     top = rail.shape[1] - 1
     rows = _FINE_CHUNK
     for start in range(a + 1, b, _FINE_CHUNK):
@@ -396,12 +406,7 @@ def _search(work, rows, n_steps, i_lo, stride, level, store_level, wheel, w_star
     :func:`_scan_flags` cannot clear against ``level``. Writes the store (sample, gap, saddle
     on the left, the saddle's sample) and returns (number kept, lowest gap of any section
     evaluated, its sample)."""
-    # the yaw term of the gap's curvature: the trace line's height on a section of slope h' is
-    # r sqrt(N2 - k2 h'^2), whose second derivative adds up to about r k2 h''^2
-    k2 = pose[_P_SIN_PSI] * pose[_P_COS_PHI]
-    k2 *= k2
-    _scan_flags(work, rows, n_steps, stride, w_step, r_step, pose[_P_R0] * k2, level,
-                pose[_P_W2_MAX], pose[_P_R2_MAX])  # fmt: skip
+    _scan_flags(work, rows, n_steps, stride, w_step, r_step, level, pose)
     state = (-1, _NO_CONTACT, _NO_CONTACT, -_NO_CONTACT, -1, 0, _NO_CONTACT, -1)
     state = _emit(work, state, i_lo, work[_ROW_GAP * rows], store_level)
     for k in range(n_steps - 1):
@@ -419,27 +424,15 @@ def _closest_approach(work, rows, n_steps, i_lo, stride, lowest, lowest_j, wheel
                       rail, r_start, r_step, pose):  # fmt: skip
     """The lowest gap on the wheel grid (sample, gap), for a wheel in the air: every coarse
     interval that :func:`_scan_flags` cannot clear against the lowest gap seen is scanned."""
-    k2 = pose[_P_SIN_PSI] * pose[_P_COS_PHI]
-    k2 *= k2
-    _scan_flags(work, rows, n_steps, stride, w_step, r_step, pose[_P_R0] * k2, lowest,
-                pose[_P_W2_MAX], pose[_P_R2_MAX])  # fmt: skip
-    top = rail.shape[1] - 1
+    _scan_flags(work, rows, n_steps, stride, w_step, r_step, lowest, pose)
+    # the search's bookkeeping with a level nothing is below: it only follows the lowest gap
+    state = (-1, _NO_CONTACT, _NO_CONTACT, -_NO_CONTACT, -1, 0, lowest, lowest_j)
     for k in range(n_steps - 1):
-        if work[_ROW_SCAN * rows + k] < 0.5:
-            continue
-        a = i_lo + k * stride
-        for start in range(a + 1, a + stride, _FINE_CHUNK):
-            n = min(_FINE_CHUNK, a + stride - start)
-            coef = _scan_coefficients(start, 1, w_start, w_step, r_start, pose)
-            _coarse_points(work, _FINE_BASE, _FINE_CHUNK, n, start, 1, wheel, coef)
-            for m in range(n):
-                s = work[_FINE_BASE + m]
-                if 0.0 <= s < top:
-                    g = work[_FINE_BASE + _FINE_CHUNK + m] - _rail_height(rail, s)
-                    if g < lowest:
-                        lowest = g
-                        lowest_j = start + m
-    return lowest_j, lowest
+        if work[_ROW_SCAN * rows + k] > 0.5:
+            a = i_lo + k * stride
+            state = _fine_scan(work, state, a, a + stride, -math.inf, wheel, w_start, w_step,
+                               r_start, rail, pose)  # fmt: skip
+    return state[7], state[6]
 
 
 @njit(_nrt=False)
@@ -477,11 +470,6 @@ def _vertex(j, g, wheel, w_start, w_step, rail, r_start, r_step, pose):
     if g_star > g:
         return g, u_sample
     return g_star, u_star
-
-
-@njit(inline="always")
-def _entry(i, field):
-    return _STORE_BASE + _STORE_FIELDS * i + field
 
 
 @njit(inline="always")
@@ -610,8 +598,8 @@ def wheel_rail_geometry_trig(
     """:func:`wheel_rail_geometry` given cos and sin of the wheelset's roll and yaw (track
     frame, not side-local), so that both wheels of a wheelset and the creepages share them.
 
-    ``scan_work`` (float, overwritten, ``SCAN_WORK_SIZE`` long) holds the coarse scan, the
-    bisection's stack and the minima found.
+    ``scan_work`` (float, overwritten, ``SCAN_WORK_SIZE`` long) holds the coarse scan, the fine
+    scans, the force sharing's stack and the minima found.
 
     Compiled without NRT (``_nrt=False``): it never allocates, and so numba emits no reference
     counting for its array arguments and views, which here cost as much as the scan itself (an
@@ -682,8 +670,8 @@ def wheel_rail_geometry_trig(
     if i_hi <= i_lo:
         return 0
 
-    # Coarse scan of the whole reachable trace line (a longer stride if it is very wide: the
-    # bisection then has no curvature bound and looks at every section, still exact).
+    # Coarse scan of the whole reachable trace line (a longer stride if it is very wide: its
+    # intervals then have no curvature bound and are scanned section by section, still exact).
     stride = _COARSE_STRIDE
     if (i_hi - i_lo) // stride + 1 > SCAN_SECTIONS:
         stride = (i_hi - i_lo) // (SCAN_SECTIONS - 1) + 1
@@ -723,14 +711,14 @@ def wheel_rail_geometry_trig(
             scan_work, rows, n_steps, i_lo, stride, lowest, lowest_j, wheel, w_start, w_step,
             rail, r_start, r_step, pose,
         )  # fmt: skip
-        scan_work[_STORE_BASE] = lowest_j
-        scan_work[_STORE_BASE + 2] = _NO_CONTACT
-        scan_work[_STORE_BASE + 6] = -1
+        scan_work[_entry(0, 0)] = lowest_j
+        scan_work[_entry(0, 2)] = _NO_CONTACT
+        scan_work[_entry(0, 6)] = -1
         n_store = 1
     for i in range(n_store):
         # Every kept value evaluated again one section at a time: the result then depends only on
         # which sections are the minima and saddles, not on which pass first evaluated them.
-        base = _STORE_BASE + _STORE_FIELDS * i
+        base = _entry(i, 0)
         j = int(scan_work[base])
         g = _gap_at_sample(j, wheel, w_start, w_step, rail, r_start, r_step, pose)
         scan_work[base + 1] = g
@@ -763,7 +751,7 @@ def wheel_rail_geometry_trig(
     for i in range(n_store):  # in lateral order
         if not chosen & (1 << i):
             continue
-        base = _STORE_BASE + _STORE_FIELDS * i
+        base = _entry(i, 0)
         u_star = scan_work[base + 4]
         _, point = _point_at(u_star, wheel, w_start, w_step, rail, r_start, pose)
         _fill_patch(

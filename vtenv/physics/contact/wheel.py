@@ -143,6 +143,12 @@ MATCH_DISTANCE = 5.0e-3
 
 
 @njit(inline="always")
+def _in_contact(patch, row):
+    """Whether patch ``row`` holds a minimum the search found below the rail."""
+    return patch[row, L.IN_SEARCH] > 0.5 and patch[row, L.GAP] < 0.0
+
+
+@njit(inline="always")
 def _slots_of_patches(patch, creep_state):
     """Slot of ``creep_state`` for each patch row in contact (bit-packed, 8 bits a row; rows out
     of contact get none): nearest active slot within MATCH_DISTANCE first, then a free slot."""
@@ -154,7 +160,7 @@ def _slots_of_patches(patch, creep_state):
         best_row = -1
         best_slot = -1
         for r in range(L.MAX_PATCHES):
-            if rows_done & (1 << r) or not (patch[r, L.IN_SEARCH] > 0.5 and patch[r, L.GAP] < 0.0):
+            if rows_done & (1 << r) or not _in_contact(patch, r):
                 continue
             for s in range(L.MAX_PATCHES):
                 if slots_taken & (1 << s) or creep_state[s, L.CREEP_STATE_ACTIVE] < 0.5:
@@ -172,7 +178,7 @@ def _slots_of_patches(patch, creep_state):
         slots_taken |= 1 << best_slot
         mapping |= best_slot << (8 * best_row)
     for r in range(L.MAX_PATCHES):
-        if rows_done & (1 << r) or not (patch[r, L.IN_SEARCH] > 0.5 and patch[r, L.GAP] < 0.0):
+        if rows_done & (1 << r) or not _in_contact(patch, r):
             continue
         slot = -1
         for s in range(L.MAX_PATCHES):  # a slot that followed nothing, else any left
