@@ -10,6 +10,7 @@ import datetime as _dt
 import json
 import os
 import platform
+import subprocess
 import sys
 from pathlib import Path
 
@@ -45,6 +46,22 @@ def machine() -> dict:
         "vtenv": vtenv.__version__,
         "numba_disable_jit": os.environ.get("NUMBA_DISABLE_JIT", "0"),
     }
+
+
+def git_commit() -> dict:
+    """The commit the figures were measured on, and whether tracked files differed from it."""
+
+    def run(*args):
+        try:
+            out = subprocess.run(["git", *args], cwd=RESULTS.parent, capture_output=True, text=True,
+                                 check=True)  # fmt: skip
+            return out.stdout.strip()
+        except (OSError, subprocess.CalledProcessError):
+            return None
+
+    status = run("status", "--porcelain", "--untracked-files=no")
+    return {"commit": run("rev-parse", "HEAD"), "dirty": bool(status) if status is not None
+            else None}  # fmt: skip
 
 
 def table(rows: list[dict], columns: list[tuple[str, str, str]]) -> str:

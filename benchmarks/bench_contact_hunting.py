@@ -52,7 +52,6 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -66,7 +65,7 @@ sys.path.insert(0, str(ROOT))  # agents/
 
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
-from _common import table, write  # noqa: E402
+from _common import git_commit, table, write  # noqa: E402
 
 import vtenv  # noqa: E402,F401  (registers the ids)
 from vtenv.env.config import EnvConfig  # noqa: E402
@@ -90,20 +89,6 @@ ISSUE_12 = {
     "rigid, seed 100002, dt 1e-4 / 5e-5 / 2.5e-5": {"max": [328, 2381, 420],
                                                     "p99": [262, 258, 276]},
 }  # fmt: skip
-
-
-def git_commit() -> dict:
-    def run(*args):
-        try:
-            out = subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True,
-                                 check=True)  # fmt: skip
-            return out.stdout.strip()
-        except (OSError, subprocess.CalledProcessError):
-            return None
-
-    status = run("status", "--porcelain", "--untracked-files=no")
-    return {"commit": run("rev-parse", "HEAD"), "dirty": bool(status) if status is not None
-            else None}  # fmt: skip
 
 
 def run_episode(env, seed: int, duration: float, keep_samples: bool, kick: float = 0.0) -> dict:
