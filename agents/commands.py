@@ -1,8 +1,9 @@
 """The agent subcommands of ``vtenv``: ``train``, ``evaluate``, ``speed-sweep``.
 
-``vtenv/cli.py`` holds their argument parsers and calls these functions lazily (the simulator
-package never imports :mod:`agents` at module level). Each returns an exit code; bad input
-raises ``InputError`` (exit code 2, nothing run).
+``vtenv/cli/agents.py`` holds their argument parsers and calls these functions when a command
+runs (the simulator package never imports :mod:`agents` at module level); this package never
+imports :mod:`vtenv.cli`. Each returns an exit code; bad input raises
+:class:`vtenv.errors.InputError` (exit code 2, nothing run).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from agents.evaluation import (
     write_json,
 )
 from agents.experiment import ExperimentError, load_experiment
+from vtenv.errors import InputError
 
 #: The policy shipped with the repository (``make demo``).
 SHIPPED_POLICY = Path(__file__).resolve().parent / "policies" / "ppo_yaw_damper"
@@ -31,16 +33,9 @@ def _log(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-def _input_error():
-    from vtenv.cli import InputError
-
-    return InputError
-
-
 def cmd_train(args, command: list[str]) -> int:
     from agents.training import default_run_dir, train
 
-    InputError = _input_error()
     try:
         experiment = load_experiment(args.experiment)
         experiment = experiment.with_overrides(n_timesteps=args.timesteps, seed=args.seed)
@@ -78,7 +73,6 @@ def _prepare(args):
     """Validate --policy/--baseline/--episodes and build the shared environment."""
     from agents.training import PolicyFileError, TrainedPolicy, make_env
 
-    InputError = _input_error()
     for name in args.baseline or []:
         if name not in BASELINES:
             raise InputError("--baseline", name, f"expected one of {list(BASELINES)}")
@@ -158,7 +152,6 @@ def critical_speed(speeds: list[float], shares: list[float], threshold: float = 
 
 def cmd_speed_sweep(args, command: list[str]) -> int:
     experiment, env_kwargs, seeds, make_env = _prepare(args)
-    InputError = _input_error()
     speeds = sorted(args.speeds)
     if not speeds or any(not (math.isfinite(v) and v > 0) for v in speeds):
         raise InputError("--speeds", args.speeds, "expected positive speeds in km/h")

@@ -300,7 +300,7 @@ def run_tune(study: dict, out: str | Path, address: str | None = None, num_cpus=
 
 
 def cmd_tune(args, command: list[str]) -> int:
-    from vtenv.cli import InputError
+    from vtenv.errors import InputError
 
     try:
         study = load_tune(args.tune)

@@ -35,6 +35,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -340,11 +341,50 @@ def critical_speed(
     )
 
 
+def resolve_vehicle(spec: str):
+    """(vehicle, contact model, dt, what) from a vehicle name or file, or a scenario file/name.
+
+    A YAML file with a ``carbody`` key is a vehicle, any other a scenario (its vehicle with
+    overrides, contact model and step; its track, speed and irregularity are not used).
+    ValueError with a one-line message when it is neither.
+    """
+    from vtenv.config.loader import read_yaml
+    from vtenv.config.scenario import SCENARIO_DIR, VEHICLE_DIR, check_profiles, load_scenario
+    from vtenv.physics.vehicle.params import vehicle_from_dict
+
+    path = Path(spec)
+    if not path.is_file():
+        for candidate in (VEHICLE_DIR / f"{spec}.yaml", SCENARIO_DIR / f"{spec}.yaml"):
+            if candidate.is_file():
+                path = candidate
+                break
+        else:
+            vehicles = sorted(p.stem for p in VEHICLE_DIR.glob("*.yaml"))
+            scenarios = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+            raise ValueError(
+                f"{spec!r}: not a file, not a built-in vehicle {vehicles} or scenario {scenarios}"
+            )
+    data = read_yaml(path)
+    if "carbody" in data:
+        from vtenv.physics.freight.params import is_freight, wagon_from_dict
+
+        parse = wagon_from_dict if is_freight(data) else vehicle_from_dict
+        try:
+            vehicle = parse(data)
+            check_profiles(vehicle, lambda key: key)
+        except ValueError as error:
+            raise ValueError(f"{path}: {error}") from None
+        return vehicle, None, 1.0e-4, f"vehicle {path}"
+    scenario = load_scenario(path)
+    return scenario.vehicle_params(), scenario.contact, scenario.dt_s, f"scenario {path}"
+
+
 __all__ = [
     "CriticalSpeedResult",
     "Trial",
     "bisect_critical_speed",
     "critical_speed",
     "hunting_trial",
+    "resolve_vehicle",
     "simulation_class",
 ]

@@ -3,23 +3,50 @@
 :func:`prepare_simulation` is :func:`vtenv.config.scenario.build` plus the notes that go into
 ``run.json``: the car starts from its static equilibrium on perfect track, so ``build`` fades the
 irregularity in ahead of the front wheelset (zero up to 2 m ahead, then a 25 m cos^2 ramp).
+
+:func:`simulate_scenario` is ``vtenv simulate``'s run as library code: a validated scenario (see
+:func:`load_simulation_scenario`) run into a directory with every file of the command, or
+``run.json`` alone for a run that derails or diverges.
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import math
+import os
+import shlex
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
+from vtenv import __version__
 from vtenv.analysis.quantities import (
     DOF_NAMES,
     WHEEL_OUTPUT_NAMES,
     body_offsets,
     named_timeseries,
 )
+from vtenv.analysis.records import json_bytes, json_value, machine, now_utc, write_files
 from vtenv.physics.vehicle import layout as V
+
+#: Fewest recorded samples a ``vtenv simulate`` run must have (its summary needs a record).
+MIN_RECORDS = 10
+
+#: Every file ``vtenv simulate`` may write (``timeseries.csv`` only with ``--csv``).
+SIMULATE_FILES = (
+    "scenario_resolved.yaml",
+    "run.json",
+    "timeseries.npz",
+    "timeseries.csv",
+    "summary.json",
+    "wheelset_lateral.png",
+    "wheel_forces.png",
+    "derailment_quotient.png",
+    "accelerations.png",
+)
 
 
 def prepare_simulation(scenario):
@@ -150,7 +177,142 @@ def timeseries_csv(results, sim) -> bytes:
     return buffer.getvalue().encode()
 
 
+def load_simulation_scenario(path: str, duration: float | None = None):
+    """The validated scenario of ``path`` (a file or a built-in name), with ``duration`` (s)
+    replacing its ``duration_s`` when given; ValueError with a one-line message otherwise."""
+    from vtenv.config.scenario import load_scenario, validate
+
+    scenario = load_scenario(path)
+    if duration is not None:
+        try:
+            scenario = dataclasses.replace(scenario, duration_s=float(duration))
+            validate(scenario)
+        except ValueError as error:
+            raise ValueError(f"{path} with --duration {duration:g}: {error}") from None
+    shortest = MIN_RECORDS / scenario.record_rate_hz
+    if scenario.duration_s < shortest - 1e-12:
+        where = f"--duration {duration:g}" if duration is not None else f"{path}: duration_s"
+        raise ValueError(
+            f"{where} s: expected at least {shortest:g} s ({MIN_RECORDS} records at "
+            f"{scenario.record_rate_hz:g} Hz)"
+        )
+    return scenario
+
+
+def _run_record(command, scenario, path, status: str, extra: dict) -> dict:
+    cfg = scenario.irregularity
+    record = {
+        "status": status,
+        "command": shlex.join(command),
+        "argv": list(command),
+        "vtenv_version": __version__,
+        "created_utc": now_utc(),
+        "scenario": scenario.name,
+        "scenario_file": os.fspath(Path(path).resolve()) if Path(path).is_file() else str(path),
+        "duration_s": scenario.duration_s,
+        "seeds": {"irregularity": cfg.seed if cfg.spectrum is not None else None},
+        "machine": machine(),
+    }
+    record.update(extra)
+    return json_value(record)
+
+
+def _simulate_files(
+    results, scenario, sim, summary, notes, command, path, csv_wanted, figures_wanted=True
+) -> dict:
+    import yaml
+
+    from vtenv.analysis import figures
+
+    files = {
+        "scenario_resolved.yaml": yaml.safe_dump(
+            scenario.resolved(), sort_keys=False, default_flow_style=False
+        ).encode(),
+        "timeseries.npz": timeseries_npz(results, sim),
+    }
+    if csv_wanted:
+        files["timeseries.csv"] = timeseries_csv(results, sim)
+    files["summary.json"] = json_bytes(summary)
+    if figures_wanted:
+        named = named_timeseries(results, sim)
+        design = scenario.track.design_geometry()
+        files["wheelset_lateral.png"] = figures.wheelset_lateral_png(named, summary, design)
+        files["wheel_forces.png"] = figures.wheel_forces_png(named, summary, design)
+        files["derailment_quotient.png"] = figures.derailment_quotient_png(named, summary, design)
+        files["accelerations.png"] = figures.accelerations_png(results.t, named, summary)
+    extra = dict(notes)
+    extra["wall_s"] = summary["wall_s"]
+    extra["files"] = ["run.json", *files]
+    if csv_wanted:
+        extra["timeseries_csv_notes"] = CSV_NOTES
+    files["run.json"] = json_bytes(_run_record(command, scenario, path, "ok", extra))
+    return files
+
+
+def _remove_stale(out: Path, keep) -> None:
+    """Remove the ``vtenv simulate`` files of an earlier run that this run did not write."""
+    for name in SIMULATE_FILES:
+        if name not in keep:
+            (out / name).unlink(missing_ok=True)
+
+
+@dataclass(frozen=True)
+class SimulateOutcome:
+    """What :func:`simulate_scenario` did: ``status`` "ok", "derailed" or "diverged"; the
+    summary.json mapping (None unless ok); the error message (None when ok); the files written;
+    the notes of :func:`~vtenv.analysis.simulate.prepare_simulation`."""
+
+    status: str
+    summary: dict | None
+    error: str | None
+    files: tuple[str, ...]
+    notes: dict = field(default_factory=dict)
+
+
+def simulate_scenario(
+    scenario,
+    source,
+    out: Path,
+    command: list[str],
+    *,
+    csv: bool = False,
+    figures: bool = True,
+    progress=None,
+) -> SimulateOutcome:
+    """``vtenv simulate``'s run of a validated ``scenario`` into ``out`` (``source``: the file or
+    name it came from, for run.json): every file of the command, or run.json alone for a run that
+    derails or diverges. Raises ValueError for bad input found when building or before the first
+    step. ``vtenv sweep`` runs each of its runs through this function (``figures`` False leaves
+    out the four PNGs, 85 % of a short run's time; the other files are the same)."""
+    from vtenv.analysis.summary import summarize
+    from vtenv.physics.simulator import SimulationDerailed, SimulationDiverged
+
+    sim, notes = prepare_simulation(scenario)
+    try:
+        results = sim.run(
+            scenario.duration_s, record_rate=scenario.record_rate_hz, progress=progress
+        )
+    except SimulationDiverged as error:
+        status = "derailed" if isinstance(error, SimulationDerailed) else "diverged"
+        record = _run_record(command, scenario, source, status, dict(notes))
+        record["error"] = str(error)
+        record["files"] = ["run.json"]
+        write_files(out, {"run.json": json_bytes(record)})
+        _remove_stale(out, ("run.json",))
+        return SimulateOutcome(status, None, str(error), ("run.json",), notes)
+    summary = summarize(results, scenario, sim.vehicle, sim)
+    files = _simulate_files(results, scenario, sim, summary, notes, command, source, csv, figures)
+    write_files(out, files)
+    _remove_stale(out, files)
+    return SimulateOutcome("ok", summary, None, tuple(files), notes)
+
+
 __all__ = [
+    "MIN_RECORDS",
+    "SIMULATE_FILES",
+    "SimulateOutcome",
+    "load_simulation_scenario",
+    "simulate_scenario",
     "CSV_NOTES",
     "prepare_simulation",
     "timeseries_arrays",
