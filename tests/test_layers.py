@@ -74,12 +74,16 @@ def test_the_library_does_not_import_the_command_line():
 
 
 def test_no_import_circle_at_run_time():
-    """Building the parser loads no agents module, and the agents' commands load no vtenv.cli."""
+    """Building the parser loads no agents module (nor numba, scipy or matplotlib: ``vtenv
+    --help`` stays quick), and the agents' commands load no vtenv.cli."""
     code = (
         "import sys\n"
         "import vtenv.cli\n"
         "vtenv.cli.build_parser()\n"
         "assert not [m for m in sys.modules if m.split('.')[0] == 'agents'], 'agents loaded'\n"
+        "heavy = {m.split('.')[0] for m in sys.modules} & {'numba', 'scipy', 'matplotlib'}\n"
+        "assert not heavy, heavy\n"
+        "from vtenv.cli import load_simulation_scenario, resolve_vehicle, simulate_scenario\n"
         "for m in [m for m in sys.modules if m.startswith('vtenv.cli')]:\n"
         "    del sys.modules[m]\n"
         "import agents.commands, agents.report, agents.tune\n"

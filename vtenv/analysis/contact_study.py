@@ -73,10 +73,11 @@ AMPLITUDE_STEP_MM = 0.5
 MAX_RANGE_MM = 30.0
 MAX_TABLE_POINTS = 12001
 
-_WHEEL_HINT = (
+#: What a --wheel / --rail spec was expected to be (the end of their error messages).
+WHEEL_HINT = (
     "a wheel profile file (.prw or two-column text) or a built-in: S1002, LMA, cone:<slope>"
 )
-_RAIL_HINT = (
+RAIL_HINT = (
     "a rail profile file (.prr or two-column text) or a built-in: UIC60, CHN60, crowned:<radius m>"
 )
 
@@ -164,7 +165,7 @@ def flange_contact_onset(table) -> float | None:
     return float(np.min(np.abs(table.lateral[flange]))) if flange.any() else None
 
 
-def _with_hint(exc: Exception, hint: str) -> str:
+def with_hint(exc: Exception, hint: str) -> str:
     """The error's message ending in what was expected (``hint``) unless it says so already."""
     message = str(exc).split("; built-ins are")[0].split(": use e.g.")[0]
     return message if "expected" in message else f"{message}; expected {hint}"
@@ -206,11 +207,11 @@ def compute_contact(job: ContactJob) -> ContactResult:
         inclination_rad = P.parse_inclination(job.inclination)
     except (P.ProfileError, ValueError) as exc:
         hint = "a rail inclination (tangent) like 1/40, 1:20, 0.025 or 0, at most 1:5"
-        raise InputError("--inclination", job.inclination, _with_hint(exc, hint)) from None
+        raise InputError("--inclination", job.inclination, with_hint(exc, hint)) from None
     try:
         wheel_profile = P.load_wheel(job.wheel)
     except (P.ProfileError, OSError, ValueError) as exc:
-        raise InputError("--wheel", job.wheel, _with_hint(exc, _WHEEL_HINT)) from None
+        raise InputError("--wheel", job.wheel, with_hint(exc, WHEEL_HINT)) from None
     try:
         rail_profile = P.load_rail(job.rail, job.inclination)
     except P.InclinedSectionError as exc:
@@ -224,7 +225,7 @@ def compute_contact(job: ContactJob) -> ContactResult:
             "to take the file as it is, or an upright section",
         ) from None
     except (P.ProfileError, OSError, ValueError) as exc:
-        raise InputError("--rail", job.rail, _with_hint(exc, _RAIL_HINT)) from None
+        raise InputError("--rail", job.rail, with_hint(exc, RAIL_HINT)) from None
     if Path(job.rail).is_file():  # the section's own inclination is part of the mounted one
         own = P.section_inclination(P.load_rail(job.rail, 0))
         inclination_rad += own if abs(own) >= P.UPRIGHT_TOLERANCE else 0.0

@@ -26,11 +26,10 @@ The command modules import :mod:`agents` only inside the functions that run a co
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 
 from vtenv import __version__
-
-# The names below were importable from vtenv.cli when it was one module; they stay so.
 from vtenv.analysis.contact_study import (
     CONICITY_COLUMNS,
     GEOMETRY_COLUMNS,
@@ -40,21 +39,32 @@ from vtenv.analysis.contact_study import (
     contact_files,
     run_contact,
 )
-from vtenv.analysis.critical_speed import resolve_vehicle
-from vtenv.analysis.records import json_bytes as _json_bytes  # noqa: F401 (vtenv.analysis.sweep)
 from vtenv.analysis.records import write_files
-from vtenv.analysis.simulate import (
-    MIN_RECORDS,
-    SIMULATE_FILES,
-    SimulateOutcome,
-    load_simulation_scenario,
-    simulate_scenario,
-)
 from vtenv.cli import agents, animate, bench, contact, critical_speed, demo, simulate, sweep, tune
 from vtenv.cli.common import PROG, InputError, Parser
 from vtenv.cli.demo import demo_contact, format_contact_table
 from vtenv.cli.progress import ProgressBar
 from vtenv.cli.simulate import EXIT_DIVERGED, format_simulation_table
+
+#: Names importable from vtenv.cli since it was one module, now in the library: loaded when
+#: first asked for (PEP 562), so that ``vtenv --help`` loads neither numba nor scipy.
+_MOVED = {
+    "MIN_RECORDS": "vtenv.analysis.simulate",
+    "SIMULATE_FILES": "vtenv.analysis.simulate",
+    "SimulateOutcome": "vtenv.analysis.simulate",
+    "load_simulation_scenario": "vtenv.analysis.simulate",
+    "simulate_scenario": "vtenv.analysis.simulate",
+    "resolve_vehicle": "vtenv.analysis.critical_speed",
+}
+
+
+def __getattr__(name: str):
+    if name in _MOVED:
+        return getattr(importlib.import_module(_MOVED[name]), name)
+    if name == "_json_bytes":  # vtenv.analysis.sweep's name for it
+        return importlib.import_module("vtenv.analysis.records").json_bytes
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 #: The command modules in the order ``vtenv --help`` lists their commands.
 COMMAND_MODULES = (contact, demo, bench, simulate, animate, critical_speed, agents, sweep, tune)

@@ -12,8 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from vtenv import __version__
-from vtenv.analysis.contact_study import _RAIL_HINT, _WHEEL_HINT, _with_hint
-from vtenv.analysis.critical_speed import resolve_vehicle
+from vtenv.analysis.contact_study import RAIL_HINT, WHEEL_HINT, with_hint
 from vtenv.analysis.records import json_bytes, machine, now_utc, write_files
 from vtenv.cli.common import PROG, InputError, check_out, number_in, positive_seconds, speed_kmh
 
@@ -114,6 +113,7 @@ def register(commands, formatter) -> dict:
 
 def _cmd_critical_speed(args: argparse.Namespace, command: list[str]) -> int:
     from vtenv.analysis import critical_speed as CS
+    from vtenv.analysis.critical_speed import resolve_vehicle
     from vtenv.analysis.figures import critical_speed_png
     from vtenv.physics import profiles as P
 
@@ -128,20 +128,20 @@ def _cmd_critical_speed(args: argparse.Namespace, command: list[str]) -> int:
         try:
             P.load_wheel(args.wheel)
         except (P.ProfileError, OSError, ValueError) as exc:
-            raise InputError("--wheel", args.wheel, _with_hint(exc, _WHEEL_HINT)) from None
+            raise InputError("--wheel", args.wheel, with_hint(exc, WHEEL_HINT)) from None
         changes["wheel_profile"] = args.wheel
     if args.inclination is not None:
         try:
             P.parse_inclination(args.inclination)
         except (P.ProfileError, ValueError) as exc:
             hint = "a rail inclination (tangent) like 1/40, 1:20, 0.025 or 0, at most 1:5"
-            raise InputError("--inclination", args.inclination, _with_hint(exc, hint)) from None
+            raise InputError("--inclination", args.inclination, with_hint(exc, hint)) from None
         changes["rail_inclination"] = args.inclination
     if args.rail is not None:
         try:
             P.load_rail(args.rail, changes.get("rail_inclination", vehicle.rail_inclination))
         except (P.ProfileError, OSError, ValueError) as exc:
-            raise InputError("--rail", args.rail, _with_hint(exc, _RAIL_HINT)) from None
+            raise InputError("--rail", args.rail, with_hint(exc, RAIL_HINT)) from None
         changes["rail_profile"] = args.rail
     if args.high <= args.low:
         raise InputError("--high", f"{args.high:g}", f"expected above --low {args.low:g} km/h")

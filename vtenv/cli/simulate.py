@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-from vtenv.analysis.simulate import load_simulation_scenario, simulate_scenario
 from vtenv.cli.common import PROG, check_out, positive_seconds
 from vtenv.cli.progress import ProgressBar
 
@@ -187,6 +186,8 @@ def format_simulation_table(summary: dict) -> str:
 
 
 def _cmd_simulate(args: argparse.Namespace, command: list[str]) -> int:
+    from vtenv.analysis.simulate import load_simulation_scenario, simulate_scenario
+
     out = check_out(args.out)
     prefix = f"{PROG} simulate"
     try:
