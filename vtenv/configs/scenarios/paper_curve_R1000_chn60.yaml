@@ -1,5 +1,5 @@
 # The paper's curve-negotiation case (Chen, Zhai & Zuo; model.md section 9) on the built-in CHN60
-# rail (GB/T 2585 60 kg/m: R300-R80-R13 head, 73 mm wide; vtenv/physics/profiles.py,
+# rail (GB/T 2585 60 kg/m: R300-R80-R13 head, 73 mm wide; vtenv/physics/profiles/rails.py,
 # chn60_upright) inclined 1:40, with the LMA tread (the nearest public relative of the paper's LM).
 # Everything else as paper_curve_R1000.yaml (which keeps UIC60, the car's configured rail).
 name: paper_curve_R1000_chn60
