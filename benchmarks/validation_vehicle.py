@@ -911,8 +911,8 @@ FRAME_TEXT = (
 CHN60_TEXT = (
     "Built in as `CHN60` (`vtenv/physics/profiles/rails.py`, `chn60_upright`): the GB/T 2585 60 "
     "kg/m head as an arc construction, crown R300, R80, gauge and field corners R13, tangent to "
-    "head sides at 1:20 at the 73 mm head width (rail height 176 mm, head width 73 mm: the standard's"
-    " dimensions as published by rail suppliers, e.g. railroad-fastener.com, 'Detailed "
+    "head sides at 1:20 at the 73 mm head width (rail height 176 mm, head width 73 mm: the "
+    "standard's dimensions as published by rail suppliers, e.g. railroad-fastener.com, 'Detailed "
     "explanation of 60kg/m rail parameters'). The same construction with 60E1's 72 mm head and "
     "20.456 mm crown chord gives 60E1's published R80/R13 chord (52.053 mm) and lies within 40 "
     "um of the benchmark's UIC60 file (tests/physics/test_profiles.py), so the construction is "
