@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import sys
 
 #: One line: label, 30 characters of bar, percentage, simulated and wall time with the estimate.
@@ -33,7 +34,10 @@ class ProgressBar:
         if self._bar is None:
             from tqdm import tqdm
 
+            # the terminal's size, 80 x 24 where it reports none (tqdm would draw nothing)
             self._bar = tqdm(
+                ncols=shutil.get_terminal_size().columns,
+                nrows=shutil.get_terminal_size().lines,
                 total=total,
                 desc=self.label,
                 file=self.stream,
