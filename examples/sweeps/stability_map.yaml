@@ -7,7 +7,7 @@
 #
 # Schema (every key checked before any run; vtenv/analysis/sweep.py):
 #   name, description     free text
-#   kind                  simulate (default) | critical_speed
+#   kind                  simulate (default) | critical_speed | evaluate (controllers_speed.yaml)
 #   scenario              base scenario: built-in name or YAML path (relative to this file)
 #   set                   {dotted.key: value} applied to every run
 #   grid                  {dotted.key: [values]}: every combination, first key slowest

@@ -14,10 +14,15 @@ SWEEP.yaml (every key checked; unknown keys are errors):
 |---|---|
 | name | the study's name (default: the file's stem) |
 | kind | ``simulate`` (default: each run is ``vtenv simulate`` of its scenario, writing the same |
-|  | files and summary.json) or ``critical_speed`` (each run is the bisection of |
+|  | files and summary.json), ``critical_speed`` (each run is the bisection of |
 |  | :mod:`vtenv.analysis.critical_speed` on the run's vehicle and contact model, with the |
-|  | equivalent conicity of its wheel-rail pair) |
-| scenario | the base scenario: a built-in name or a YAML path (relative to SWEEP.yaml) |
+|  | equivalent conicity of its wheel-rail pair) or ``evaluate`` (each run is ``vtenv |
+|  | evaluate`` of one controller on held-out seeds of the Gymnasium env: see below) |
+| scenario | the base scenario: a built-in name or a YAML path (relative to SWEEP.yaml); with |
+|  | kind evaluate optional: the env key ``scenario`` of every run |
+| experiment | kind evaluate only: the experiment (built-in name or YAML path, default |
+|  | ``ppo_yaw_damper``) whose evaluation env (env id, env_kwargs, first held-out seed) the |
+|  | study starts from, as ``vtenv evaluate --experiment`` does |
 | set | ``{key: value}`` applied to every run (a dotted scenario key, as below) |
 | grid | ``{key: [values]}``: every combination, the first key varying slowest |
 | random | ``{samples: N, seed: S, parameters: {key: DISTRIBUTION}}``; a distribution is |
@@ -32,9 +37,32 @@ A key is a dotted path into the scenario mapping: ``speed_kmh``, ``duration_s``,
 ``track.model``, ``irregularity.seed``, ``contact.friction``,
 ``vehicle_overrides.back_to_back``, ``vehicle_overrides.yaw_damper.series_stiffness``.
 
+Kind ``evaluate`` (a study over env keys): the keys of ``set``, ``grid`` and ``random`` are the
+env's own config keys (:class:`vtenv.env.config.EnvConfig`, e.g. ``speed_kmh``, ``track``,
+``irregularity_scale``, ``irregularity_spectrum``, ``conicity``, ``wheel_profile``,
+``friction``, ``observation_noise``, ``observation_delay_steps``, ``actuator_bandwidth_hz``;
+not dotted), plus three run keys: ``controller`` (required: ``passive``, ``skyhook``, ``pd``, or a
+policy directory of ``vtenv train``, relative to SWEEP.yaml), ``seed_start`` (first held-out
+seed, default the experiment's ``test_seed_start``) and ``episodes`` (default 5). A run's env is
+the experiment's evaluation env with those keys set (a ``speed_kmh`` replaces the experiment's
+``speed_range_kmh``); every run is checked as the env checks its options
+(:func:`vtenv.env.yaw_damper.check_config`: unknown key, bad value, the scenario it resolves,
+rates, noise channels) and a policy's observation and action spaces (``actuators``,
+``full_state``) against the run's env before any run starts. A run is
+:func:`evaluate_controller`, the comparison ``vtenv evaluate`` runs
+(:func:`agents.evaluation.compare`); its row holds the pooled metrics of ``vtenv evaluate
+--json`` (``lateral_force_rms_kN``, ``frame_accel_rms_ms2``, ``hunting_share``,
+``derailment_quotient_2m_max``, ``safety_stops``, ...; ``safety_stop_causes.<criterion>``),
+``episode_count``, ``env_steps`` and the env's ``yq_limit``; ``runs/<run_id>/comparison.json``
+is ``vtenv evaluate``'s JSON (per-episode rows included). Safety stops are results, not
+failures: the run's status is ``ok``; a run that raises (a policy that cannot be loaded) is
+``error``. The plots: held-out metrics against ``speed_kmh`` (or the first swept env key) per
+controller, and the hunting map of x key against controller.
+
 Each run has an id, the first 12 hex digits of the SHA-256 of its kind, its options and its
-resolved scenario (canonical JSON), so the same run has the same id in every invocation and on
-every machine; its files go into ``DIR/runs/<run_id>/``. Status ``ok``, ``derailed`` or
+resolved scenario (canonical JSON; kind evaluate: its env config with every default filled
+in, the controller as written, the seeds), so the same run has the same id in every invocation
+and on every machine; its files go into ``DIR/runs/<run_id>/``. Status ``ok``, ``derailed`` or
 ``diverged`` (the run's own outcome, as ``vtenv simulate`` reports it) is final and the run is
 skipped next time; ``error`` (an exception: the message is in the ``error`` column, the traceback
 in ``runs/<run_id>/error.txt``) is retried.
@@ -44,6 +72,7 @@ from __future__ import annotations
 
 import copy
 import csv
+import dataclasses
 import hashlib
 import io
 import itertools
@@ -60,7 +89,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-KINDS = ("simulate", "critical_speed")
+KINDS = ("simulate", "critical_speed", "evaluate")
 DISTRIBUTIONS = ("uniform", "loguniform", "randint", "choice")
 CRITICAL_OPTIONS = {
     "low_kmh": float,
@@ -78,6 +107,14 @@ LEAD_COLUMNS = ("run_id", "status", "error", "task_wall_s", "worker")
 OMITTED_KEYS = ("conventions", "wheel_names")
 #: Amplitudes (mm) of the equivalent conicity reported with kind critical_speed.
 CONICITY_AMPLITUDES_MM = (1.0, 2.0, 3.0)
+#: kind evaluate: the run keys that are not env keys (the controller and the held-out seeds).
+EVALUATE_KEYS = ("controller", "seed_start", "episodes")
+#: kind evaluate: the experiment whose evaluation env (env id, env_kwargs) a study starts from.
+DEFAULT_EXPERIMENT = "ppo_yaw_damper"
+#: kind evaluate: held-out episodes per run unless ``episodes`` is set (as ``vtenv evaluate``).
+DEFAULT_EPISODES = 5
+#: kind evaluate: env keys that set the observation and action spaces (a policy's must match).
+SPACE_KEYS = ("actuators", "full_state")
 TABLE = "results.csv"
 RECORD = "results.jsonl"
 
@@ -101,6 +138,10 @@ class Sweep:
     options: dict = field(default_factory=dict)
     files: dict = field(default_factory=dict)
     source: str = ""
+    #: kind evaluate: the experiment (name or path), its env id and first held-out seed
+    experiment: str = ""
+    env_id: str = ""
+    test_seed_start: int = 0
 
     def parameter_keys(self) -> list[str]:
         """The swept keys (grid first, then random), the table's parameter columns."""
@@ -208,6 +249,7 @@ def sweep_from_dict(data: dict, source: str = "sweep", base_dir: str | Path = ".
         "random",
         "critical_speed",
         "files",
+        "experiment",
         "description",
     )
     unknown = sorted(set(data) - set(known))
@@ -216,22 +258,28 @@ def sweep_from_dict(data: dict, source: str = "sweep", base_dir: str | Path = ".
     kind = data.get("kind", "simulate")
     if kind not in KINDS:
         raise SweepError(f"{source}: kind = {kind!r}: expected one of {list(KINDS)}")
-    if "scenario" not in data or not isinstance(data["scenario"], str):
-        raise SweepError(
-            f"{source}: scenario: expected a built-in scenario name or a scenario YAML path"
-        )
-    spec = data["scenario"]
-    path = Path(base_dir) / spec
-    if not path.is_file():
-        path = Path(spec)
-    if not path.is_file() and (SCENARIO_DIR / f"{spec}.yaml").is_file():
-        path = SCENARIO_DIR / f"{spec}.yaml"
-    if not path.is_file():
-        built_in = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
-        raise SweepError(
-            f"{source}: scenario = {spec!r}: not a file and not a built-in scenario {built_in}"
-        )
-    base = read_yaml(path)
+    evaluation = {}
+    if kind == "evaluate":
+        base, path, spec, evaluation = _evaluation_base(data, source, Path(base_dir))
+    else:
+        if "experiment" in data:
+            raise SweepError(f"{source}: experiment: only with kind: evaluate")
+        if "scenario" not in data or not isinstance(data["scenario"], str):
+            raise SweepError(
+                f"{source}: scenario: expected a built-in scenario name or a scenario YAML path"
+            )
+        spec = data["scenario"]
+        path = Path(base_dir) / spec
+        if not path.is_file():
+            path = Path(spec)
+        if not path.is_file() and (SCENARIO_DIR / f"{spec}.yaml").is_file():
+            path = SCENARIO_DIR / f"{spec}.yaml"
+        if not path.is_file():
+            built_in = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+            raise SweepError(
+                f"{source}: scenario = {spec!r}: not a file and not a built-in scenario {built_in}"
+            )
+        base = read_yaml(path)
     fixed = _mapping(data.get("set"), f"{source}: set")
     for key in fixed:
         _check_key(key, f"{source}: set")
@@ -309,7 +357,42 @@ def sweep_from_dict(data: dict, source: str = "sweep", base_dir: str | Path = ".
         options=dict(options),
         files=files,
         source=source,
+        **evaluation,
     )
+
+
+def _evaluation_base(data: dict, source: str, base_dir: Path):
+    """kind evaluate: (base env_kwargs, a path in the study's directory, the scenario text,
+    the Sweep's experiment fields). The base is the experiment's evaluation env_kwargs (what
+    ``vtenv evaluate --experiment`` runs) with ``scenario`` replaced when given."""
+    from agents.experiment import ExperimentError, load_experiment
+
+    spec = data.get("experiment", DEFAULT_EXPERIMENT)
+    if not isinstance(spec, str) or not spec:
+        raise SweepError(
+            f"{source}: experiment = {spec!r}: expected a built-in experiment name or a YAML path"
+        )
+    where = base_dir / spec
+    try:
+        experiment = load_experiment(where if where.is_file() else spec)
+    except ExperimentError as error:
+        raise SweepError(f"{source}: experiment = {spec!r}: {error}") from None
+    base = dict(experiment.eval_env_kwargs)
+    scenario = data.get("scenario")
+    if scenario is not None:
+        if not isinstance(scenario, str) or not scenario:
+            raise SweepError(
+                f"{source}: scenario = {scenario!r}: expected a built-in scenario name or a "
+                "scenario YAML path (the env key scenario)"
+            )
+        local = base_dir / scenario
+        base["scenario"] = str(local.resolve()) if local.is_file() else scenario
+    fields = {
+        "experiment": spec,
+        "env_id": experiment.env_id,
+        "test_seed_start": experiment.test_seed_start,
+    }
+    return base, base_dir / "sweep.yaml", scenario or "", fields
 
 
 def load_sweep(path: str | Path) -> Sweep:
@@ -422,6 +505,8 @@ def expand(sweep: Sweep, check: bool = True) -> list[Run]:
     scenario expected, e.g. ``grid.speed_kmh = 700: ... speed_kmh = 700: expected a speed in
     km/h, 0 < v <= 600``.
     """
+    if sweep.kind == "evaluate":
+        return _expand_evaluate(sweep, check)
     base = copy.deepcopy(sweep.base)
     for key, value in sweep.fixed.items():
         try:
@@ -449,6 +534,122 @@ def expand(sweep: Sweep, check: bool = True) -> list[Run]:
         runs.append(
             Run(identifier, sweep.kind, params, data, sweep.base_dir, options, dict(sweep.files))
         )
+    return runs
+
+
+def _is_count(value, minimum: int) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= minimum
+
+
+def _controller(value, base_dir: str, cfg) -> dict:
+    """kind evaluate: the run's controller as plain data -- ``{"baseline": name}`` or
+    ``{"policy": absolute directory}`` -- checked without loading torch; ValueError otherwise."""
+    from agents.evaluation import BASELINES
+
+    expected = (
+        f"expected one of {list(BASELINES)} or a policy directory of vtenv train (model.zip, "
+        "config.yaml)"
+    )
+    if not isinstance(value, str) or not value:
+        raise ValueError(f"controller = {value!r}: {expected}")
+    if value in BASELINES:
+        return {"baseline": value}
+    from agents.experiment import ExperimentError, experiment_from_mapping
+    from agents.training import POLICY_FILES
+    from vtenv.env.config import EnvConfig
+
+    directory = Path(base_dir) / value
+    if directory.name == "model.zip":
+        directory = directory.parent
+    if not directory.is_dir() or any(not (directory / f).is_file() for f in POLICY_FILES):
+        raise ValueError(f"controller = {value!r}: not a baseline and no policy there; {expected}")
+    raw = yaml.safe_load((directory / "config.yaml").read_text())
+    raw = {k: v for k, v in raw.items() if k not in ("source", "training_first_reset_seeds")}
+    raw.get("evaluation", {}).pop("seeds", None)
+    try:
+        trained = EnvConfig.from_mapping(
+            experiment_from_mapping(raw, str(directory)).eval_env_kwargs
+        )
+    except (ExperimentError, ValueError) as error:
+        raise ValueError(f"controller = {value!r}: {error}") from None
+    for key in SPACE_KEYS:
+        if getattr(trained, key) != getattr(cfg, key):
+            raise ValueError(
+                f"controller = {value!r}: the policy was trained with {key} = "
+                f"{getattr(trained, key)!r}, the run's env has {key} = {getattr(cfg, key)!r}; "
+                "expected the same observation and action spaces"
+            )
+    return {"policy": str(directory.resolve())}
+
+
+def _evaluation_run(sweep: Sweep, params: dict) -> tuple[dict, dict]:
+    """(env_kwargs, run options) of one run of kind evaluate: the experiment's env with the
+    fixed and the swept env keys set; the controller and the seeds from the run keys."""
+    env = copy.deepcopy(sweep.base)
+    values = {**sweep.fixed, **params}
+    if "speed_kmh" in values and "speed_range_kmh" not in values:
+        env.pop("speed_range_kmh", None)  # a fixed speed replaces the experiment's range
+    for key, value in values.items():
+        if key in EVALUATE_KEYS:
+            continue
+        if "." in key:
+            raise ValueError(
+                f"{key} = {value!r}: expected an env key of vtenv/YawDamper-v0 (no dotted "
+                "scenario keys with kind evaluate: set the env's own key, e.g. friction)"
+            )
+        env[key] = copy.deepcopy(value)
+    options = {
+        "env_id": sweep.env_id,
+        "controller": values.get("controller"),
+        "seed_start": values.get("seed_start", sweep.test_seed_start),
+        "episodes": values.get("episodes", DEFAULT_EPISODES),
+    }
+    return env, options
+
+
+def _expand_evaluate(sweep: Sweep, check: bool) -> list[Run]:
+    """kind evaluate: every run checked as the env would check it (:func:`check_config`)."""
+    from vtenv.env.yaw_damper import check_config
+
+    runs, seen = [], {}
+    for params in parameter_sets(sweep):
+        try:
+            env, options = _evaluation_run(sweep, params)
+            if options["controller"] is None:
+                raise ValueError(
+                    "controller: not given; expected controller in set, grid or random "
+                    "(passive, skyhook, pd or a policy directory)"
+                )
+            if not _is_count(options["seed_start"], 0):
+                raise ValueError(
+                    f"seed_start = {options['seed_start']!r}: expected an integer >= 0"
+                )
+            if not (_is_count(options["episodes"], 1) and options["episodes"] <= 10000):
+                raise ValueError(
+                    f"episodes = {options['episodes']!r}: expected an integer, 1 to 10000"
+                )
+            cfg = check_config(env) if check else None
+            if check:
+                options["controller"] = _controller(options["controller"], sweep.base_dir, cfg)
+        except ValueError as error:
+            values = {**params, **{k: v for k, v in sweep.fixed.items() if k not in params}}
+            where = ", ".join(f"{_origin(k, sweep)} = {v!r}" for k, v in values.items())
+            raise SweepError(
+                f"{sweep.source}: the run with {where}: env {sweep.env_id} of experiment "
+                f"{sweep.experiment!r}: {error}"
+            ) from None
+        resolved = dataclasses.asdict(cfg) if cfg is not None else env
+        # the controller as written (a policy by its path relative to SWEEP.yaml), so that the
+        # same study has the same ids on every machine
+        written = {**options, "controller": {**sweep.fixed, **params}["controller"]}
+        identifier = run_id(sweep.kind, written, resolved)
+        if identifier in seen:
+            raise SweepError(
+                f"{sweep.source}: runs {seen[identifier]} and {params} are the same run (every "
+                "swept value repeated?): expected distinct parameter sets"
+            )
+        seen[identifier] = params
+        runs.append(Run(identifier, sweep.kind, params, env, sweep.base_dir, options, {}))
     return runs
 
 
@@ -520,6 +721,56 @@ def _run_critical_speed(scenario, out: Path, task: dict) -> dict:
     return row
 
 
+def evaluate_controller(env_id: str, env_kwargs: dict, controller: dict, seeds: list[int]):
+    """kind evaluate: ``vtenv evaluate``'s comparison of one controller (``{"baseline": name}``
+    or ``{"policy": directory}``) on ``seeds`` of the env ``env_id(**env_kwargs)``: the
+    :class:`agents.evaluation.Comparison` (name "baseline name" or "policy")."""
+    from agents.evaluation import compare, make_baseline
+    from agents.training import TrainedPolicy, make_env
+
+    env = make_env(env_id, env_kwargs)
+    try:
+        if "baseline" in controller:
+            name, law = controller["baseline"], make_baseline(controller["baseline"], env)
+        else:
+            name, law = "policy", TrainedPolicy(controller["policy"])
+        return compare(env, {name: law}, list(seeds))
+    finally:
+        env.close()
+
+
+def _run_evaluate(task: dict, out: Path) -> dict:
+    """kind evaluate: the run's row (pooled metrics of ``vtenv evaluate --json``, the safety
+    stop causes as ``safety_stop_causes.<criterion>``, ``episode_count``, ``env_steps``, the
+    env's ``yq_limit``); writes comparison.json
+    (as ``vtenv evaluate --out``, per-episode rows included) and evaluation.json."""
+    from agents.evaluation import write_json
+
+    options = task["options"]
+    seeds = list(range(options["seed_start"], options["seed_start"] + options["episodes"]))
+    comparison = evaluate_controller(
+        options["env_id"], task["scenario"], options["controller"], seeds
+    )
+    write_json(comparison, out / "comparison.json")
+    meta = {
+        "env_id": options["env_id"],
+        "env_kwargs": task["scenario"],
+        "controller": options["controller"],
+        "seeds": seeds,
+        "function": "vtenv.analysis.sweep.evaluate_controller",
+    }
+    (out / "evaluation.json").write_text(json.dumps(meta, indent=2, default=str) + "\n")
+    ((name, record),) = comparison.to_json().items()
+    row = {k: v for k, v in record.items() if k not in ("episodes", "seeds", "ratio_to_passive")}
+    row = flatten(row)
+    row["episode_count"] = len(seeds)
+    row["env_steps"] = sum(e.steps for e in comparison.episodes[name])
+    from vtenv.env.config import EnvConfig
+
+    row["yq_limit"] = EnvConfig.from_mapping(task["scenario"]).yq_limit  # the plots' limit line
+    return row
+
+
 def execute_run(task: dict, out_dir: str) -> dict:
     """Run one task of :meth:`Run.to_task` into ``out_dir/runs/<run_id>/``; never raises: a
     failure is a row with status "error" and its message (traceback in error.txt).
@@ -538,11 +789,16 @@ def execute_run(task: dict, out_dir: str) -> dict:
     }
     row.update(task["params"])
     try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "error.txt").unlink(missing_ok=True)
+        if task["kind"] == "evaluate":
+            row.update(_run_evaluate(task, out))
+            row["status"] = "ok"
+            row["task_wall_s"] = round(time.perf_counter() - started, 3)
+            return row
         from vtenv.config.scenario import scenario_from_dict
 
         scenario = scenario_from_dict(task["scenario"], task["base_dir"])
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "error.txt").unlink(missing_ok=True)
         if task["kind"] == "critical_speed":
             row.update(_run_critical_speed(scenario, out, task))
             row["status"] = "ok"
@@ -834,6 +1090,8 @@ def sweep_command(
 
 __all__ = [
     "CONICITY_AMPLITUDES_MM",
+    "DEFAULT_EXPERIMENT",
+    "EVALUATE_KEYS",
     "FINAL_STATUSES",
     "KINDS",
     "ResultTable",
@@ -842,6 +1100,7 @@ __all__ = [
     "SweepError",
     "SweepReport",
     "check_distribution",
+    "evaluate_controller",
     "execute_run",
     "expand",
     "flatten",

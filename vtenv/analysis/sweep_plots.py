@@ -11,6 +11,15 @@
   seed), each cell the share of the seeds whose run met the hunting criterion
   (``hunting_detected``), with k/n written in it; derailed or diverged runs count as hunting.
 
+* :func:`evaluation_vs_key_png` -- kind evaluate: the held-out metrics of ``vtenv evaluate``
+  (wheel lateral force r.m.s., frame acceleration r.m.s., max (Y/Q)_2m against the env's
+  ``yq_limit``, hunting share) against the study's x key (``speed_kmh`` when swept, else the
+  first swept env key), one line per controller (and combination of the other swept env keys),
+  the mean over the ``seed_start`` blocks with their range as a bar.
+* :func:`evaluation_map_png` -- kind evaluate: the safety/hunting map of an env study: the x key
+  against controller (x the other swept env keys), each cell the hunting share over the cell's
+  episodes (hunting or a safety stop, as ``vtenv evaluate`` counts it) with its safety stops.
+
 Only rows with status ok enter the numbers (derailed/diverged runs enter the hunting map).
 :func:`write_plots` writes those that the table allows into ``DIR/plots/``.
 """
@@ -35,10 +44,14 @@ def _is_seed(key: str) -> bool:
 
 
 def _label(keys, values) -> str:
-    return ", ".join(
-        f"{k.split('.')[-1]} {v:g}" if isinstance(v, int | float) else f"{k.split('.')[-1]} {v}"
-        for k, v in zip(keys, values, strict=True)
-    )
+    def text(key, value):
+        if isinstance(value, int | float):
+            return f"{key.split('.')[-1]} {value:g}"
+        if key == "controller" and isinstance(value, str) and "/" in value:
+            return f"policy {Path(value).name}"  # a policy directory by its name
+        return f"{key.split('.')[-1]} {value}"
+
+    return ", ".join(text(k, v) for k, v in zip(keys, values, strict=True))
 
 
 def _number(value) -> float:
@@ -192,6 +205,121 @@ def hunting_map_png(rows: list[dict], parameter_keys: list[str]) -> bytes:
         return plotting.png_bytes(fig)
 
 
+#: kind evaluate: run keys that are not env keys (as vtenv.analysis.sweep.EVALUATE_KEYS).
+_RUN_KEYS = ("controller", "seed_start", "episodes")
+#: kind evaluate: the panels of :func:`evaluation_vs_key_png` (metric key, axis label).
+EVALUATION_PANELS = (
+    ("lateral_force_rms_kN", "wheel lateral force\nr.m.s. [kN]"),
+    ("frame_accel_rms_ms2", "frame lateral acc.\nr.m.s. [m/s$^2$]"),
+    ("derailment_quotient_2m_max", "max (Y/Q)$_{2m}$ [-]"),
+    ("hunting_share", "hunting share [-]"),
+)
+
+
+def _evaluation_axes(parameter_keys: list[str]) -> tuple[str | None, list[str]]:
+    """(x key, series keys) of an evaluate study: x is speed_kmh when swept, else the first
+    swept env key; the series are the controller and the other env keys (not the seeds)."""
+    env_keys = [k for k in parameter_keys if k not in _RUN_KEYS]
+    x = "speed_kmh" if "speed_kmh" in env_keys else (env_keys[0] if env_keys else None)
+    series = [k for k in parameter_keys if k not in (x, "seed_start", "episodes")]
+    return x, series
+
+
+def _positions(values: list) -> tuple[dict, list[str] | None]:
+    """x positions of the x key's values: the numbers themselves, or 0, 1, ... for text."""
+    if all(isinstance(v, int | float) and not isinstance(v, bool) for v in values):
+        return {v: float(v) for v in values}, None
+    ordered = sorted(set(values), key=str)
+    return {v: float(i) for i, v in enumerate(ordered)}, [str(v) for v in ordered]
+
+
+def evaluation_vs_key_png(rows: list[dict], parameter_keys: list[str]) -> bytes:
+    """Held-out metrics against the x key, one line per controller (module docstring)."""
+    rows = [r for r in rows if r.get("status") == "ok"]
+    x_key, series = _evaluation_axes(parameter_keys)
+    xs = [r.get(x_key) for r in rows] if x_key else [0] * len(rows)
+    where, ticks = _positions(xs)
+    seeds = " (mean and range over seed_start)" if "seed_start" in parameter_keys else ""
+    with plotting.figure(
+        len(EVALUATION_PANELS),
+        1,
+        width=6.5,
+        height=9.0,
+        sharex=True,
+        title=f"Controllers on held-out seeds{seeds}",
+    ) as (fig, axes):
+        for values, group in _groups(rows, series).items():
+            label = _label(series, values) or None
+            positions = sorted({where[r.get(x_key) if x_key else 0] for r in group})
+            for ax, (key, _) in zip(axes, EVALUATION_PANELS, strict=True):
+                mean, lo, hi = [], [], []
+                for p in positions:
+                    cell = [r for r in group if where[r.get(x_key) if x_key else 0] == p]
+                    v = np.array([_number(r.get(key)) for r in cell])
+                    v = v[np.isfinite(v)]
+                    mean.append(v.mean() if v.size else math.nan)
+                    lo.append(v.min() if v.size else math.nan)
+                    hi.append(v.max() if v.size else math.nan)
+                mean, lo, hi = np.array(mean), np.array(lo), np.array(hi)
+                ax.errorbar(
+                    positions, mean, yerr=[mean - lo, hi - mean], fmt="o-", capsize=3, label=label
+                )
+        limits = {_number(r.get("yq_limit")) for r in rows} - {math.nan}
+        limit = min(limits) if limits else 0.8  # the env's default yq_limit (EN 14363)
+        axes[2].axhline(limit, color="k", ls="--", lw=1, label=f"(Y/Q)$_{{2m}}$ limit {limit:g}")
+        for ax, (_, ylabel) in zip(axes, EVALUATION_PANELS, strict=True):
+            ax.set_ylabel(ylabel)
+        axes[-1].set_xlabel(x_key or "")
+        if ticks is not None:
+            axes[-1].set_xticks(range(len(ticks)), ticks)
+        axes[0].legend(fontsize=7)
+        axes[2].legend(fontsize=7)
+        return plotting.png_bytes(fig)
+
+
+def evaluation_map_png(rows: list[dict], parameter_keys: list[str]) -> bytes:
+    """Hunting share (and safety stops) on x key x controller (module docstring)."""
+    rows = [r for r in rows if r.get("status") == "ok"]
+    x_key, series = _evaluation_axes(parameter_keys)
+    xs = [r.get(x_key) for r in rows] if x_key else [0] * len(rows)
+    where, ticks = _positions(xs)
+    columns = sorted(set(where.values()))
+    groups = _groups(rows, series)
+    share = np.full((len(groups), len(columns)), np.nan)
+    text = {}
+    for i, group in enumerate(groups.values()):
+        for j, p in enumerate(columns):
+            cell = [r for r in group if where[r.get(x_key) if x_key else 0] == p]
+            if not cell:
+                continue
+            weights = np.array([int(r.get("episode_count") or 1) for r in cell], dtype=float)
+            shares = np.array([_number(r.get("hunting_share")) for r in cell])
+            share[i, j] = float(np.sum(weights * shares) / np.sum(weights))
+            stops = sum(int(r.get("safety_stops") or 0) for r in cell)
+            text[i, j] = f"{share[i, j]:.2f}\n{stops}/{int(np.sum(weights))} stops"
+    labels = [_label(series, values) for values in groups]
+    with plotting.figure(
+        1,
+        1,
+        width=6.5,
+        height=1.5 + 0.6 * len(groups) + 1.2,
+        title="Hunting map of the env study (share of held-out episodes hunting or stopped)",
+    ) as (fig, ax):
+        ax.grid(False)
+        image = ax.imshow(share, origin="lower", aspect="auto", cmap="RdYlGn_r", vmin=0, vmax=1)
+        for (i, j), label in text.items():
+            ax.text(j, i, label, ha="center", va="center", fontsize=7)
+        if ticks is not None:
+            names = ticks
+        else:
+            names = [f"{p:g}" for p in columns]
+        ax.set_xticks(range(len(columns)), names)
+        ax.set_yticks(range(len(labels)), labels, fontsize=7)
+        ax.set_xlabel(x_key or "")
+        fig.colorbar(image, ax=ax, label="hunting share [-]")
+        return plotting.png_bytes(fig)
+
+
 def write_plots(out: Path, parameter_keys: list[str], kind: str) -> list[str]:
     """Write the plots the table in ``out`` allows into ``out/plots``; the files' names."""
     from vtenv.analysis.sweep import TABLE, read_table
@@ -202,7 +330,11 @@ def write_plots(out: Path, parameter_keys: list[str], kind: str) -> list[str]:
     rows = read_table(table)
     ok = [r for r in rows if r.get("status") == "ok"]
     files = {}
-    if kind == "critical_speed":
+    if kind == "evaluate":
+        if ok:
+            files["evaluation_vs_key.png"] = evaluation_vs_key_png(rows, parameter_keys)
+            files["evaluation_map.png"] = evaluation_map_png(rows, parameter_keys)
+    elif kind == "critical_speed":
         if any(r.get("equivalent_conicity_3mm") is not None for r in ok):
             files["critical_speed_conicity.png"] = critical_speed_conicity_png(rows, parameter_keys)
     elif rows:
@@ -218,7 +350,10 @@ def write_plots(out: Path, parameter_keys: list[str], kind: str) -> list[str]:
 
 
 __all__ = [
+    "EVALUATION_PANELS",
     "critical_speed_conicity_png",
+    "evaluation_map_png",
+    "evaluation_vs_key_png",
     "hunting_map_png",
     "safety_vs_speed_png",
     "write_plots",

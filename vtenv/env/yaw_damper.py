@@ -77,6 +77,43 @@ def _is_integer(x: float) -> bool:
     return abs(x - round(x)) < 1e-6 and round(x) >= 1
 
 
+def _rates(cfg: EnvConfig, dt: float) -> tuple[int, int]:
+    """(physics steps per control step, actuator updates per control step) of ``cfg`` at the
+    physics step ``dt``; ValueError naming the rate otherwise."""
+    per_control = 1.0 / (cfg.control_rate_hz * dt)
+    updates = cfg.actuator_update_hz / cfg.control_rate_hz
+    if not _is_integer(per_control):
+        raise ValueError(
+            f"control_rate_hz = {cfg.control_rate_hz}: expected a divisor of 1/dt = {1.0 / dt:g} Hz"
+        )
+    if not (_is_integer(updates) and _is_integer(round(per_control) / round(updates))):
+        raise ValueError(
+            f"actuator_update_hz = {cfg.actuator_update_hz}: expected a multiple of "
+            f"control_rate_hz = {cfg.control_rate_hz} Hz that divides 1/dt = {1.0 / dt:g} Hz"
+        )
+    return int(round(per_control)), int(round(updates))
+
+
+def check_config(config=None, **kwargs) -> EnvConfig:
+    """The :class:`EnvConfig` of these options, checked as ``YawDamperEnv`` checks them (keys,
+    values, the scenario they resolve, rates, noise channels) without building the model; a
+    ValueError names the key, the value and what was expected."""
+    from vtenv.env.sensors import SENSOR_CHANNELS, _full_state_channels
+
+    cfg = EnvConfig.from_mapping(config, **kwargs)
+    scenario = cfg.resolve_scenario()
+    _rates(cfg, scenario.dt_s)
+    if isinstance(cfg.observation_noise, dict):
+        channels = _full_state_channels(cfg.force_limit_n) if cfg.full_state else SENSOR_CHANNELS
+        names = [c.name for c in channels]
+        for name in cfg.observation_noise:
+            if name not in names:
+                raise ValueError(
+                    f"observation_noise: unknown channel {name!r}; expected one of {names}"
+                )
+    return cfg
+
+
 class YawDamperEnv(gym.Env):
     """Active yaw dampers on a high-speed car (see the module docstring and vtenv/env/README.md).
 
@@ -99,22 +136,11 @@ class YawDamperEnv(gym.Env):
         vehicle = scenario.vehicle_params()
         self.vehicle = vehicle
         dt = scenario.dt_s
-        per_control = 1.0 / (cfg.control_rate_hz * dt)
-        updates = cfg.actuator_update_hz / cfg.control_rate_hz
-        if not _is_integer(per_control):
-            raise ValueError(
-                f"control_rate_hz = {cfg.control_rate_hz}: expected a divisor of 1/dt = "
-                f"{1.0 / dt:g} Hz"
-            )
-        if not (_is_integer(updates) and _is_integer(round(per_control) / round(updates))):
-            raise ValueError(
-                f"actuator_update_hz = {cfg.actuator_update_hz}: expected a multiple of "
-                f"control_rate_hz = {cfg.control_rate_hz} Hz that divides 1/dt = {1.0 / dt:g} Hz"
-            )
+        per_control, updates = _rates(cfg, dt)
         self.dt = dt
         self.control_dt = 1.0 / cfg.control_rate_hz
-        self.updates_per_step = int(round(updates))
-        self.physics_per_update = int(round(per_control)) // self.updates_per_step
+        self.updates_per_step = updates
+        self.physics_per_update = per_control // self.updates_per_step
         self.episode_length_s = scenario.duration_s
         self.episode_steps = max(1, int(round(scenario.duration_s * cfg.control_rate_hz)))
         if cfg.speed_range_kmh is not None:
