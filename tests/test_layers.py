@@ -27,10 +27,7 @@ LONG_MODULES = {
 }
 
 #: Library modules that still import vtenv.cli (inside a function), with the reason.
-CLI_CLIENTS = {
-    "vtenv/analysis/sweep.py": "takes simulate_scenario, MIN_RECORDS, write_files from vtenv.cli; "
-    "they live in vtenv.analysis.simulate/records now (issue 18's branch owns the file)",
-}
+CLI_CLIENTS: dict[str, str] = {}
 
 
 def _modules(*folders: str):

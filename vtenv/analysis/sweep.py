@@ -481,7 +481,7 @@ def _validate_run(sweep: Sweep, data: dict, params: dict):
         scenario = scenario_from_dict(data, sweep.base_dir)
         validate(scenario)
         if sweep.kind == "simulate":
-            from vtenv.cli import MIN_RECORDS
+            from vtenv.analysis.simulate import MIN_RECORDS
 
             shortest = MIN_RECORDS / scenario.record_rate_hz
             if scenario.duration_s < shortest - 1e-12:
@@ -695,7 +695,8 @@ def _conicity(sim) -> dict:
 
 def _run_critical_speed(scenario, out: Path, task: dict) -> dict:
     from vtenv.analysis import critical_speed as CS
-    from vtenv.cli import _json_bytes, write_files
+    from vtenv.analysis.records import json_bytes as _json_bytes
+    from vtenv.analysis.records import write_files
 
     vehicle = scenario.vehicle_params()
     options = dict(task["options"])
@@ -775,9 +776,9 @@ def execute_run(task: dict, out_dir: str) -> dict:
     """Run one task of :meth:`Run.to_task` into ``out_dir/runs/<run_id>/``; never raises: a
     failure is a row with status "error" and its message (traceback in error.txt).
 
-    Kind simulate goes through :func:`vtenv.cli.simulate_scenario`, the function ``vtenv
-    simulate`` runs, so summary.json holds the same numbers as ``vtenv simulate`` of the run's
-    scenario (written there as ``scenario_resolved.yaml``).
+    Kind simulate goes through :func:`vtenv.analysis.simulate.simulate_scenario`, the function
+    ``vtenv simulate`` runs, so summary.json holds the same numbers as ``vtenv simulate`` of the
+    run's scenario (written there as ``scenario_resolved.yaml``).
     """
     started = time.perf_counter()
     out = Path(out_dir) / "runs" / task["run_id"]
@@ -803,7 +804,8 @@ def execute_run(task: dict, out_dir: str) -> dict:
             row.update(_run_critical_speed(scenario, out, task))
             row["status"] = "ok"
         else:
-            from vtenv.cli import PROG, simulate_scenario
+            from vtenv.analysis.records import PROG
+            from vtenv.analysis.simulate import simulate_scenario
 
             source = out / "scenario.yaml"
             source.write_text(yaml.safe_dump(task["scenario"], sort_keys=False))
