@@ -99,8 +99,63 @@ def _step_sweep(kernel, work_size):
     return sweep
 
 
+@njit(cache=False)
+def _stores(states, sides, wheel, wheel_meta, rail, rail_meta):
+    """The minima this tree's search keeps for each state (its store) and their number."""
+    patch = np.zeros((L.MAX_PATCHES, L.PATCH_SIZE))
+    work = np.empty(geometry.SCAN_WORK_SIZE)
+    stores = np.empty((states.shape[0], geometry.SCAN_WORK_SIZE - geometry._STORE_BASE))
+    counts = np.zeros(states.shape[0], np.int64)
+    for k in range(states.shape[0]):
+        s = states[k]
+        work[:] = np.nan  # the tail writes field 3 of each minimum it refines: those are counted
+        geometry.wheel_rail_geometry_trig(
+            sides[k], s[0], s[1], math.cos(s[2]), math.sin(s[2]), math.cos(s[3]), math.sin(s[3]),
+            s[4], s[5], s[6], wheel, wheel_meta, rail, rail_meta, patch, work,
+        )  # fmt: skip
+        stores[k] = work[geometry._STORE_BASE :]
+        counts[k] = _minima_kept(work)
+    return stores, counts
+
+
+@njit(cache=False)
+def _minima_kept(work):
+    """Entries of the store the search refined (the tail wrote their field 3 over the NaN)."""
+    n = 0
+    while n < geometry._STORE_ENTRIES and not math.isnan(work[geometry._entry(n, 3)]):
+        n += 1
+    return n
+
+
+@njit(cache=False)
+def _tail_sweep(n, states, sides, stores, counts, wheel, wheel_meta, rail, rail_meta):
+    """What is left of this tree's search once the minima are known: the pose (with the trig
+    calls the vehicle kernel shares) and the tail (each minimum re-evaluated, refined, its force
+    share and patch), from each state's stored minima."""
+    patch = np.zeros((L.MAX_PATCHES, L.PATCH_SIZE))
+    work = np.empty(geometry.SCAN_WORK_SIZE)
+    checksum = 0.0
+    m = states.shape[0]
+    for k in range(n):
+        s = states[k % m]
+        pose, rr = geometry._side_pose(
+            sides[k % m], s[0], s[1], math.cos(s[2]), math.sin(s[2]), math.cos(s[3]),
+            math.sin(s[3]), s[4], s[5], s[6], wheel_meta, rail_meta,
+        )  # fmt: skip
+        work[geometry._STORE_BASE :] = stores[k % m]
+        geometry._refine_and_fill(sides[k % m], counts[k % m], work, wheel, wheel_meta, rail,
+                                  rail_meta, patch, pose, rr)  # fmt: skip
+        checksum += patch[0, L.GAP]
+    return checksum
+
+
 def search_speed(pair, baseline: str, n: int) -> list[dict]:
-    """Today's search and the baseline's, alternately timed (best of 5) on the same states."""
+    """Today's search and the baseline's, alternately timed (best of 5) on the same states.
+
+    Also timed: the floor, what this tree's search spends once its minima are known (pose,
+    re-evaluation, vertex, force shares, patches). Any exact search does that work for every
+    patch it reports (the baseline did it for its tread and flange patches), so no faster
+    detection of the minima takes the ratio below floor / baseline."""
     old = legacy_module(baseline, "vtenv/physics/contact/geometry.py",
                         {"PATCH_TREAD": 0, "PATCH_FLANGE": 1})  # fmt: skip
     kernels = {
@@ -127,8 +182,13 @@ def search_speed(pair, baseline: str, n: int) -> list[dict]:
             start = time.perf_counter()
             sweep(10, states, sides, *arrays)
             compile_s[name] = time.perf_counter() - start
+        stores, counts = _stores(states, sides, *arrays)
+        sweeps["floor"] = lambda n, states, sides, *arrays, st=stores, c=counts: _tail_sweep(
+            n, states, sides, st, c, *arrays
+        )
+        sweeps["floor"](10, states, sides, *arrays)
         best = dict.fromkeys(sweeps, float("inf"))
-        for _ in range(5):  # alternate, so that a slow minute hurts both alike
+        for _ in range(5):  # alternate, so that a slow minute hurts all alike
             for name, sweep in sweeps.items():
                 start = time.perf_counter()
                 sweep(n, states, sides, *arrays)
@@ -141,6 +201,9 @@ def search_speed(pair, baseline: str, n: int) -> list[dict]:
             "us_per_step": per_step["this tree"],
             "ratio": ratio,
             "meets": ratio <= SEARCH_TARGET,
+            "floor_us_per_step": per_step["floor"],
+            "floor_ratio": per_step["floor"] / per_step[baseline],
+            "minima_per_wheel": float(counts.mean()),
             "compile_s": compile_s["this tree"],
         })  # fmt: skip
     return rows
@@ -210,10 +273,16 @@ def main() -> int:
     print(f"\nContact search, 8 wheels per time step: this tree against {args.baseline}")
     print(table(search, [("states", "states", "s"), ("baseline_us_per_step", args.baseline + " us",
                          ".2f"), ("us_per_step", "now us", ".2f"), ("ratio", "ratio", ".2f"),
+                         ("floor_us_per_step", "floor us", ".2f"),
+                         ("floor_ratio", "floor ratio", ".2f"),
+                         ("minima_per_wheel", "minima/wheel", ".2f"),
                          ("compile_s", "compile s", ".2f")]))  # fmt: skip
     worst = max(row["ratio"] for row in search)
     verdict = "meets" if worst <= SEARCH_TARGET else "MISSES"
     print(f"worst ratio {worst:.2f}: {verdict} the target of {SEARCH_TARGET} (issue 12)")
+    floor = min(row["floor_ratio"] for row in search)
+    print(f"floor (pose + refinement + patches, with the minima given): {floor:.2f} of "
+          f"{args.baseline}'s whole search at best")  # fmt: skip
     path = write("contact", {"target_per_second": TARGET, "pair_setup_s": setup_s,
                              "cases": rows, "search_baseline": args.baseline,
                              "search_target_ratio": SEARCH_TARGET, "search": search})  # fmt: skip

@@ -572,6 +572,114 @@ def _share_forces(work, n_store, reference):
         sp += 8
 
 
+@njit(inline="always")
+def _side_pose(side, wheelset_lateral, wheelset_vertical, cos_roll, sin_roll, cos_yaw, sin_yaw,
+               rail_lateral, rail_vertical, rail_roll, wheel_meta, rail_meta):  # fmt: skip
+    """The pose tuple (``_P_*`` slots) of one wheel relative to its rail, side-local, and the
+    side-local rail roll."""
+    r0 = wheel_meta[L.WHEEL_NOMINAL_RADIUS]
+    r_step = rail_meta[L.RAIL_STEP]
+    # Side-local mirror image: every side is computed as the left one (cos even, sin odd, both
+    # exactly so in the math library: the same values as the cos/sin of side * angle).
+    lat = side * wheelset_lateral
+    cos_phi = cos_roll
+    sin_phi = side * sin_roll
+    cos_psi = cos_yaw
+    sin_psi = side * sin_yaw
+    rr = side * rail_roll
+    if rr == 0.0:  # rigid or untwisted rail: exactly cos(0), sin(+-0)
+        cos_rr = 1.0
+        sin_rr = rr
+    else:
+        cos_rr = math.cos(rr)
+        sin_rr = math.sin(rr)
+    trace_a = cos_psi
+    trace_b = -sin_psi * sin_phi
+    origin = rail_meta[L.RAIL_ORIGIN_LATERAL] + side * rail_lateral
+    pose = (
+        lat,
+        r0 + wheelset_vertical,
+        cos_phi,
+        sin_phi,
+        cos_psi,
+        sin_psi,
+        trace_a,
+        trace_b,
+        trace_a * trace_a + trace_b * trace_b,
+        origin,
+        rail_vertical,
+        cos_rr,
+        sin_rr,
+        rail_meta[L.RAIL_TORSION_DEPTH],
+        r0,
+        wheel_meta[L.WHEEL_TAPE_LATERAL],
+        1.0 / (trace_a * trace_a + trace_b * trace_b),
+        1.0 / r_step,
+        wheel_meta[L.WHEEL_SECOND_DERIVATIVE_MAX],
+        rail_meta[L.RAIL_SECOND_DERIVATIVE_MAX],
+    )
+    return pose, rr
+
+
+@njit(inline="always")
+def _refine_and_fill(side, n_store, scan_work, wheel, wheel_meta, rail, rail_meta, patch, pose,
+                     rr):  # fmt: skip
+    """The search's tail, once its minima are in the store: each minimum and saddle evaluated
+    again, refined to its vertex, the force shares, and the patches of the MAX_PATCHES minima of
+    the largest force. Returns the number of patches. (Apart so that the benchmark can time the
+    work every exact search does per minimum: benchmarks/bench_contact.py.)"""
+    w_start = wheel_meta[L.WHEEL_START]
+    w_step = wheel_meta[L.WHEEL_STEP]
+    r_start = rail_meta[L.RAIL_START]
+    r_step = rail_meta[L.RAIL_STEP]
+    reference = rail_meta[L.RAIL_GAP_REFERENCE]
+    for i in range(n_store):
+        # Every kept value evaluated again one section at a time: the result then depends only on
+        # which sections are the minima and saddles, not on which pass first evaluated them.
+        base = _entry(i, 0)
+        j = int(scan_work[base])
+        g = _gap_at_sample(j, wheel, w_start, w_step, rail, r_start, r_step, pose)
+        scan_work[base + 1] = g
+        saddle = int(scan_work[base + 6])
+        if saddle >= 0:
+            scan_work[base + 2] = _gap_at_sample(saddle, wheel, w_start, w_step, rail, r_start,
+                                                 r_step, pose)  # fmt: skip
+        g_star, u_star = _vertex(j, g, wheel, w_start, w_step, rail, r_start, r_step, pose)
+        scan_work[base + 3] = g_star
+        scan_work[base + 4] = u_star
+    _share_forces(scan_work, n_store, reference)
+
+    # Keep the MAX_PATCHES minima of the largest force (share times depth^1.5), then the nearest
+    # to the rail.
+    chosen = 0  # bit i: store entry i is kept
+    for _ in range(min(n_store, L.MAX_PATCHES)):
+        best = -1
+        best_rank = math.inf
+        for i in range(n_store):
+            if chosen & (1 << i):
+                continue
+            local = scan_work[_entry(i, 3)] - reference
+            rank = local if local >= 0.0 else -scan_work[_entry(i, 5)] * (-local) ** 1.5
+            if rank < best_rank:
+                best = i
+                best_rank = rank
+        chosen |= 1 << best
+    flange_end = wheel_meta[L.WHEEL_FLANGE_ZONE_END]
+    k = 0
+    for i in range(n_store):  # in lateral order
+        if not chosen & (1 << i):
+            continue
+        base = _entry(i, 0)
+        u_star = scan_work[base + 4]
+        _, point = _point_at(u_star, wheel, w_start, w_step, rail, r_start, pose)
+        _fill_patch(
+            patch, k, u_star, point, scan_work[base + 3] - reference, scan_work[base + 5],
+            u_star <= flange_end, side, rail, r_start, r_step, rr, pose,
+        )  # fmt: skip
+        k += 1
+    return k
+
+
 @njit
 def wheel_rail_geometry(
     side,
@@ -647,46 +755,15 @@ def wheel_rail_geometry_trig(
     r0 = wheel_meta[L.WHEEL_NOMINAL_RADIUS]
     r_start = rail_meta[L.RAIL_START]
     r_step = rail_meta[L.RAIL_STEP]
-
-    # Side-local mirror image: every side is computed as the left one (cos even, sin odd, both
-    # exactly so in the math library: the same values as the cos/sin of side * angle).
-    lat = side * wheelset_lateral
-    cos_phi = cos_roll
-    sin_phi = side * sin_roll
-    cos_psi = cos_yaw
-    sin_psi = side * sin_yaw
-    rr = side * rail_roll
-    if rr == 0.0:  # rigid or untwisted rail: exactly cos(0), sin(+-0)
-        cos_rr = 1.0
-        sin_rr = rr
-    else:
-        cos_rr = math.cos(rr)
-        sin_rr = math.sin(rr)
-    trace_a = cos_psi
-    trace_b = -sin_psi * sin_phi
-    origin = rail_meta[L.RAIL_ORIGIN_LATERAL] + side * rail_lateral
-    pose = (
-        lat,
-        r0 + wheelset_vertical,
-        cos_phi,
-        sin_phi,
-        cos_psi,
-        sin_psi,
-        trace_a,
-        trace_b,
-        trace_a * trace_a + trace_b * trace_b,
-        origin,
-        rail_vertical,
-        cos_rr,
-        sin_rr,
-        rail_meta[L.RAIL_TORSION_DEPTH],
-        r0,
-        wheel_meta[L.WHEEL_TAPE_LATERAL],
-        1.0 / (trace_a * trace_a + trace_b * trace_b),
-        1.0 / r_step,
-        wheel_meta[L.WHEEL_SECOND_DERIVATIVE_MAX],
-        rail_meta[L.RAIL_SECOND_DERIVATIVE_MAX],
-    )
+    pose, rr = _side_pose(side, wheelset_lateral, wheelset_vertical, cos_roll, sin_roll, cos_yaw,
+                          sin_yaw, rail_lateral, rail_vertical, rail_roll, wheel_meta,
+                          rail_meta)  # fmt: skip
+    lat = pose[_P_LAT]
+    cos_phi = pose[_P_COS_PHI]
+    sin_phi = pose[_P_SIN_PHI]
+    sin_psi = pose[_P_SIN_PSI]
+    sin_rr = pose[_P_SIN_RR]
+    origin = pose[_P_RAIL_ORIGIN]
 
     n_wheel = wheel.shape[1]
     n_rail = rail.shape[1]
@@ -751,51 +828,9 @@ def wheel_rail_geometry_trig(
         scan_work[_entry(0, 2)] = _NO_CONTACT
         scan_work[_entry(0, 6)] = -1
         n_store = 1
-    for i in range(n_store):
-        # Every kept value evaluated again one section at a time: the result then depends only on
-        # which sections are the minima and saddles, not on which pass first evaluated them.
-        base = _entry(i, 0)
-        j = int(scan_work[base])
-        g = _gap_at_sample(j, wheel, w_start, w_step, rail, r_start, r_step, pose)
-        scan_work[base + 1] = g
-        saddle = int(scan_work[base + 6])
-        if saddle >= 0:
-            scan_work[base + 2] = _gap_at_sample(saddle, wheel, w_start, w_step, rail, r_start,
-                                                 r_step, pose)  # fmt: skip
-        g_star, u_star = _vertex(j, g, wheel, w_start, w_step, rail, r_start, r_step, pose)
-        scan_work[base + 3] = g_star
-        scan_work[base + 4] = u_star
-    _share_forces(scan_work, n_store, reference)
-
-    # Keep the MAX_PATCHES minima of the largest force (share times depth^1.5), then the nearest
-    # to the rail.
-    chosen = 0  # bit i: store entry i is kept
-    for _ in range(min(n_store, L.MAX_PATCHES)):
-        best = -1
-        best_rank = math.inf
-        for i in range(n_store):
-            if chosen & (1 << i):
-                continue
-            local = scan_work[_entry(i, 3)] - reference
-            rank = local if local >= 0.0 else -scan_work[_entry(i, 5)] * (-local) ** 1.5
-            if rank < best_rank:
-                best = i
-                best_rank = rank
-        chosen |= 1 << best
-    flange_end = wheel_meta[L.WHEEL_FLANGE_ZONE_END]
-    k = 0
-    for i in range(n_store):  # in lateral order
-        if not chosen & (1 << i):
-            continue
-        base = _entry(i, 0)
-        u_star = scan_work[base + 4]
-        _, point = _point_at(u_star, wheel, w_start, w_step, rail, r_start, pose)
-        _fill_patch(
-            patch, k, u_star, point, scan_work[base + 3] - reference, scan_work[base + 5],
-            u_star <= flange_end, side, rail, r_start, r_step, rr, pose,
-        )  # fmt: skip
-        k += 1
-    return k
+    return _refine_and_fill(
+        side, n_store, scan_work, wheel, wheel_meta, rail, rail_meta, patch, pose, rr
+    )
 
 
 @njit(_nrt=False)
