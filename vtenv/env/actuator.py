@@ -29,10 +29,19 @@ class Actuators:
                  update_s: float):  # fmt: skip
         self.count = int(count)
         self.force_limit = float(force_limit)
-        self.tau = 1.0 / (2.0 * math.pi * float(bandwidth_hz))
-        self.decay = math.exp(-float(update_s) / self.tau)
+        self.update_s = float(update_s)
+        self.set_bandwidth(bandwidth_hz)
         self.max_change = float(rate_limit) * float(update_s)
         self.force = np.zeros(self.count)
+
+    def set_bandwidth(self, bandwidth_hz: float) -> None:
+        """The first-order lag's corner frequency (Hz): tau = 1 / (2 pi f), exact decay per
+        update exp(-update_s / tau)."""
+        if not (math.isfinite(bandwidth_hz) and bandwidth_hz > 0.0):
+            raise ValueError(f"bandwidth_hz = {bandwidth_hz!r}: expected a positive frequency")
+        self.bandwidth_hz = float(bandwidth_hz)
+        self.tau = 1.0 / (2.0 * math.pi * self.bandwidth_hz)
+        self.decay = math.exp(-self.update_s / self.tau)
 
     def reset(self) -> None:
         self.force[:] = 0.0

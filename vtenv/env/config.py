@@ -113,6 +113,13 @@ class EnvConfig:
     | start_m | m | scen. | track position of the car centre at t = 0 |
     | observation_noise | - | 0.0 | noise std / nominal range: a number or {channel: value} |
     | observation_delay_steps | steps | 0 | sensor delay; [low, high]: drawn per episode |
+    | back_to_back_range_m | m | none | [low, high]: back-to-back drawn per episode (wheel wear) |
+    | conicity_range | - | none | [low, high]: cone slope drawn per episode |
+    | friction_range | - | none | [low, high]: wheel-rail friction drawn per episode |
+    | irregularity_scale_range | - | none | [low, high]: irregularity level drawn per episode |
+    | irregularity_spectra | - | none | [names]: spectrum drawn per episode ("none" allowed) |
+    | actuator_bandwidth_range_hz | Hz | none | [low, high]: lag corner, log-uniform per episode |
+    | observation_noise_range | - | none | [low, high]: noise std / nominal drawn per episode |
     | full_state | - | false | observe q, qd (70) and actuator forces (4) instead |
     | hunting_window_s | s | 1.0 | window of the hunting indicator |
     | yq_limit | - | 0.8 | (Y/Q)_2m limit (EN 14363, R >= 250 m) |
@@ -159,6 +166,14 @@ class EnvConfig:
     start_m: float | None = None
     observation_noise: float | dict | None = 0.0
     observation_delay_steps: int | tuple[int, int] = 0
+    # domain randomisation per episode (vtenv/env/domain.py)
+    back_to_back_range_m: tuple[float, float] | None = None
+    conicity_range: tuple[float, float] | None = None
+    friction_range: tuple[float, float] | None = None
+    irregularity_scale_range: tuple[float, float] | None = None
+    irregularity_spectra: tuple[str, ...] | None = None
+    actuator_bandwidth_range_hz: tuple[float, float] | None = None
+    observation_noise_range: tuple[float, float] | None = None
     full_state: bool = False
     hunting_window_s: float = 1.0
     yq_limit: float = 0.8
@@ -307,6 +322,7 @@ class EnvConfig:
             set_("observation_delay_steps", (lo, hi))
         else:
             set_("observation_delay_steps", _integer("observation_delay_steps", delay))
+        self._check_domain(set_)
         if not isinstance(self.full_state, bool):
             raise ValueError(f"full_state = {self.full_state!r}: expected true or false")
         for term in REWARD_TERMS:
@@ -314,6 +330,30 @@ class EnvConfig:
             set_(key, _number(key, getattr(self, key), allow_zero=True))
         if self.dt_s is not None and self.dt_s > 1.0e-3:
             raise ValueError(f"dt_s = {self.dt_s!r}: expected 0 < dt <= 1e-3 s (about 1e-4)")
+
+    def _check_domain(self, set_) -> None:
+        """The randomisation keys (vtenv/env/domain.py): ranges valid, none given together with
+        the fixed key it replaces (or a wheel profile, for the two wheel-wear keys)."""
+        from vtenv.env import domain as D
+
+        for key in D.DOMAIN_KEYS:
+            value = getattr(self, key)
+            if value is None:
+                continue
+            fixed = D.REPLACES[key]
+            given = getattr(self, fixed)
+            if fixed == "actuator_bandwidth_hz" and given == 8.0:
+                given = None  # the default value stands for "not given"
+            if fixed == "observation_noise" and given == 0.0:
+                given = None
+            if given is not None:
+                raise ValueError(f"give {key} or {fixed}, not both ({fixed} = {given!r})")
+            if key in ("back_to_back_range_m", "conicity_range") and self.wheel_profile:
+                raise ValueError(f"give {key} or wheel_profile, not both")
+            if key == "irregularity_spectra":
+                set_(key, D.check_spectra(value))
+            else:
+                set_(key, D.check_range(key, value))
 
     # --- derived -----------------------------------------------------------------------------
     @property

@@ -36,6 +36,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from vtenv.env.config import check_seed
+from vtenv.env.domain import BATCH_UNSUPPORTED
 from vtenv.env.yaw_damper import _FRAME_LATERAL, _WHEELSET_LATERAL, YawDamperEnv
 from vtenv.physics.batch import SimulationBatch
 
@@ -85,6 +86,13 @@ class YawDamperBatch:
             raise ValueError(f"num_envs = {num_envs!r}: expected an integer >= 1")
         self.num_envs = int(num_envs)
         first = YawDamperEnv(config, render_mode=render_mode, **options)
+        shared = [key for key in BATCH_UNSUPPORTED if getattr(first.config, key) is not None]
+        if shared:
+            raise ValueError(
+                f"{', '.join(shared)}: the batched environment's cars share one wheel-rail pair, "
+                "friction and actuator law; expected these left out here (SB3's DummyVecEnv or "
+                "SubprocVecEnv of single environments, as `vtenv train` uses, take them)"
+            )
         self.envs = [first] + [replicate(first) for _ in range(1, self.num_envs)]
         self.batch = SimulationBatch([env.sim for env in self.envs])
         self.updates_per_step = first.updates_per_step

@@ -39,18 +39,27 @@ Truncation at ``episode_length_s``.
 
 from __future__ import annotations
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from vtenv.env import domain as D
 from vtenv.env import render as R
 from vtenv.env.actuator import Actuators
 from vtenv.env.config import EnvConfig, check_seed
+from vtenv.env.domain import DomainRandomisation, EpisodeDomain
 from vtenv.env.monitors import HuntingMonitor, SafetyMonitor, Termination
 from vtenv.env.sensors import OBS_BOUND, SensorModel
 from vtenv.metrics.hunting import HUNTING_THRESHOLD
 from vtenv.metrics.running_safety import limits_for_simulation
-from vtenv.physics.simulator import Simulation, SimulationDerailed, SimulationDiverged
+from vtenv.physics.simulator import (
+    Simulation,
+    SimulationDerailed,
+    SimulationDiverged,
+    mounted_pair,
+)
 from vtenv.physics.solver import STATUS_DIVERGED, control_step
 from vtenv.physics.track import irregularity as IR
 from vtenv.physics.vehicle import layout as V
@@ -182,11 +191,14 @@ class YawDamperEnv(gym.Env):
         self._noisy = bool(np.any(self._noise > 0.0))
         delay = cfg.observation_delay_steps
         self._delay_range = delay if isinstance(delay, tuple) else (delay, delay)
+        self._domain = DomainRandomisation(cfg)
+        self.episode_domain = EpisodeDomain()
+        self._check_wheel_wear_range()
 
         # --- monitors ------------------------------------------------------------------------
         sample_s = self.physics_per_update * dt
-        self.safety_limits = limits_for_simulation(
-            sim,
+        self._safety_sample_s = sample_s
+        self._safety_overrides = dict(
             derailment_quotient=cfg.yq_limit,
             flange_climb=cfg.flange_climb_yq,
             unloading_ratio=cfg.unloading_ratio_limit,
@@ -195,6 +207,7 @@ class YawDamperEnv(gym.Env):
             window_m=cfg.safety_window_m,
             filter_hz=cfg.safety_filter_hz,
         )
+        self.safety_limits = limits_for_simulation(sim, **self._safety_overrides)
         self.safety = SafetyMonitor(self.safety_limits, sample_s, cfg.safety_settle_s)
         self.hunting = HuntingMonitor(1.0 / sample_s, self.updates_per_step, cfg.hunting_window_s)
         n = self.updates_per_step
@@ -218,6 +231,48 @@ class YawDamperEnv(gym.Env):
         self._last_obs = np.zeros(n_obs, dtype=np.float32)
         self.episode_speed = self.speed_range[1]
 
+    def _check_wheel_wear_range(self) -> None:
+        """Mount both ends of a wheel-wear range now, so that a range the profiles cannot take
+        fails before any episode runs (the error names the key)."""
+        for key in ("back_to_back_range_m", "conicity_range"):
+            bounds = getattr(self.config, key)
+            if bounds is None:
+                continue
+            for value in bounds:
+                try:
+                    self._mounted_pair(**{D.REPLACES[key]: value})
+                except ValueError as error:
+                    raise ValueError(f"{key} = {list(bounds)}: {value:g} cannot be mounted: "
+                                     f"{error}") from None  # fmt: skip
+
+    def _mounted_pair(self, back_to_back_m: float | None = None, conicity: float | None = None):
+        """The vehicle's wheel-rail pair with a drawn back-to-back and/or cone slope."""
+        v = self.vehicle
+        wheel = v.wheel_profile if conicity is None else f"cone:{conicity:g}"
+        b2b = v.back_to_back if back_to_back_m is None else back_to_back_m
+        return mounted_pair(wheel, v.rail_profile, str(v.rail_inclination), float(v.gauge),
+                            float(b2b), float(v.geometry.wheel_radius))  # fmt: skip
+
+    def _apply_domain(self, domain: EpisodeDomain) -> None:
+        """Set this episode's drawn wheel-rail pair, friction, actuator lag and noise level."""
+        sim = self.sim
+        pair = contact = None
+        if domain.back_to_back_m is not None or domain.conicity is not None:
+            pair = self._mounted_pair(domain.back_to_back_m, domain.conicity)
+            pair = None if pair is sim.pair else pair
+        if domain.friction is not None and domain.friction != sim.contact.friction:
+            contact = dataclasses.replace(sim.contact, friction=domain.friction)
+        if pair is not None or contact is not None:
+            sim.set_wheel_rail(pair, contact)
+            self.safety_limits = limits_for_simulation(sim, **self._safety_overrides)
+            self.safety = SafetyMonitor(self.safety_limits, self._safety_sample_s,
+                                        self.config.safety_settle_s)  # fmt: skip
+        if domain.actuator_bandwidth_hz is not None:
+            self.actuators.set_bandwidth(domain.actuator_bandwidth_hz)
+        if domain.observation_noise is not None:
+            self._noise[:] = domain.observation_noise
+            self._noisy = bool(np.any(self._noise > 0.0))
+
     # --- helpers exported to controllers ---------------------------------------------------------
     def observation_value(self, obs, name: str) -> float:
         """The SI value of channel ``name`` in a (scaled) observation vector."""
@@ -236,7 +291,16 @@ class YawDamperEnv(gym.Env):
 
     # --- episode ----------------------------------------------------------------------------------
     def _irregularity(self, seed_seq: np.random.SeedSequence, speed: float):
+        """This episode's realisation (the spectrum and level of ``episode_domain`` if drawn)."""
         cfg = self._irregularity_cfg
+        domain = self.episode_domain
+        if domain.irregularity_spectrum is not None:
+            # a drawn spectrum: its own wavelength band unless irregularity_band_m is given
+            name = domain.irregularity_spectrum
+            cfg = dataclasses.replace(cfg, spectrum=None if name == "none" else name,
+                                      band_m=self.config.irregularity_band_m)  # fmt: skip
+        if domain.irregularity_scale is not None:
+            cfg = dataclasses.replace(cfg, scale=domain.irregularity_scale)
         if cfg.spectrum is None:
             return None
         start = self.sim.start
@@ -267,10 +331,14 @@ class YawDamperEnv(gym.Env):
             root = np.random.SeedSequence(seed)
         else:  # a fresh episode from the environment's generator (itself seeded once)
             root = np.random.SeedSequence(int(self.np_random.integers(0, 2**63)))
-        ss_irregularity, ss_perturbation, ss_speed, ss_sensor = root.spawn(4)
+        # (a fifth child for the randomisation: the first four are those of earlier versions)
+        ss_irregularity, ss_perturbation, ss_speed, ss_sensor, ss_domain = root.spawn(5)
         lo, hi = self.speed_range
         speed = float(np.random.default_rng(ss_speed).uniform(lo, hi)) if hi > lo else lo
         self.episode_speed = speed
+        domain = self._domain.draw(ss_domain) if self._domain.active else EpisodeDomain()
+        self.episode_domain = domain
+        self._apply_domain(domain)
         sim = self.sim
         sim.set_speed(speed)
         sim.set_irregularity(self._irregularity(ss_irregularity, speed))
@@ -301,6 +369,7 @@ class YawDamperEnv(gym.Env):
             "speed_kmh": speed * 3.6,
             "initial_wheelset_lateral_mm": perturbation * 1e3,
             "observation_delay_steps": self.delay,
+            "domain": domain.as_dict(),
             "obs_clipped": clipped,
             "time_s": 0.0,
         }

@@ -95,7 +95,7 @@ class Results:
         return 1.0 / float(self.t[1] - self.t[0]) if self.t.size > 1 else math.nan
 
 
-@functools.lru_cache(maxsize=32)
+@functools.lru_cache(maxsize=128)
 def mounted_pair(wheel: str, rail: str, inclination: str, gauge: float, back_to_back: float,
                  nominal_radius: float) -> WheelRailPair:  # fmt: skip
     """:func:`~vtenv.physics.contact.pair.mount`, cached: a pair is immutable and costs ~0.3 s."""
@@ -299,6 +299,27 @@ class Simulation:
             self.pair.wheel_meta, self.pair.rail_table, self.pair.rail_meta, self.contact_params,
             t.log_ratio, t.nu, t.values, t.slopes, self.tables.mass,
         )  # fmt: skip
+
+    def set_wheel_rail(self, pair: WheelRailPair | None = None,
+                       contact: ContactModel | None = None) -> None:  # fmt: skip
+        """Another wheel-rail pair (wheel wear) and/or contact model (friction) from the next
+        :meth:`reset` on: the vehicle tables (their static compression depends on both), the
+        kernels' model tuple and, at that reset, the coupled static equilibrium are recomputed.
+        Not for a simulation inside a SimulationBatch (its cars share these tables)."""
+        if pair is None and contact is None:
+            return
+        if pair is not None:
+            if not isinstance(pair, WheelRailPair):
+                raise ValueError(f"pair = {pair!r}: expected a mounted WheelRailPair")
+            self.pair = pair
+        if contact is not None:
+            if not isinstance(contact, ContactModel):
+                raise ValueError(f"contact = {contact!r}: expected a ContactModel")
+            self.contact = contact
+            self.contact_params = contact.params(self.vehicle.geometry.wheel_radius)
+        self.tables = build(self.vehicle, self.pair, self.contact_params)
+        self.set_irregularity(self.irregularity)  # the model tuple names the new tables
+        self.__dict__.pop("_static", None)  # the equilibrium of the new pair, at the next reset
 
     def set_speed(self, speed: float) -> None:
         """Change the forward speed (m/s) from now on (the static equilibrium is unchanged)."""
