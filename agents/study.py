@@ -1,0 +1,567 @@
+"""Multi-seed studies of yaw-damper agents with statistics a reviewer accepts (issue 17).
+
+A study trains every experiment (an algorithm with its hyperparameters and training env) from
+several seeds, evaluates each trained policy and the classical baselines on the same held-out
+seeds of an evaluation env (the flexible track), and reports, per metric, the interquartile mean
+over training seeds with its 95 % stratified-bootstrap interval (:mod:`agents.statistics`),
+learning curves with their bands, wall time and env steps; then a robustness table: every
+controller in conditions outside the training range. A study file (``configs/studies/``)::
+
+    name: coupled_track_agents
+    experiments: [ppo_coupled, sac_coupled, tqc_coupled]   # names or YAML paths
+    seeds: [1, 2, 3, 4, 5]          # training seeds of every experiment
+    timesteps: null                 # optional: n_timesteps of every experiment instead
+    evaluation:
+      episodes: 10                  # held-out seeds seed_start .. seed_start + episodes - 1
+      seed_start: 100000
+      policy: best                  # best/ (the validation's choice) or final
+      baselines: [passive, skyhook]
+      env_kwargs: {track: flexible, speed_range_kmh: null, speed_kmh: 400}  # None removes a key
+    robustness:                     # condition name -> env_kwargs over the evaluation's
+      speed_460: {speed_kmh: 460}
+      noise_0.05: {observation_noise: 0.05}
+    metrics: [lateral_force_rms_kN, frame_accel_rms_ms2, safety_stops]   # the report's
+    bootstrap: {confidence: 0.95, reps: 2000, seed: 0}
+
+Layout of the study directory (every piece is skipped when already there, so a study that
+stopped goes on where it was; the report is rewritten from what exists):
+
+* ``runs/<experiment>/seed_<s>/``: the ``vtenv train`` run directory, plus ``heldout.json``
+  (pooled and per-episode metrics on the held-out seeds) and ``robustness.json``;
+* ``baselines/heldout.json``, ``baselines/robustness.json``;
+* ``study.json``, ``study.md``: the estimates; ``learning_curves.png``.
+
+Statistics: an agent's score for a metric is its run's pooled value over the held-out episodes
+(what ``vtenv evaluate`` reports); the estimate is the IQM over training seeds and its interval
+resamples the seeds. A baseline has no training seed: its estimate is the mean over the held-out
+episodes (each episode's own value) and its interval resamples the episodes. Non-overlapping
+intervals are the comparison the issue asks for; the report says which pairs overlap.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from agents.experiment import (
+    EXPERIMENTS_DIR,
+    Experiment,
+    ExperimentError,
+    load_experiment,
+)
+from agents.statistics import curve_bands, interval_estimate
+
+#: Directory of the built-in study files.
+STUDIES_DIR = EXPERIMENTS_DIR.parent / "studies"
+STUDY_KEYS = ("name", "description", "experiments", "seeds", "timesteps", "evaluation",
+              "robustness", "metrics", "bootstrap")  # fmt: skip
+EVALUATION_KEYS = ("episodes", "seed_start", "policy", "baselines", "env_kwargs")
+BOOTSTRAP_KEYS = ("confidence", "reps", "seed")
+#: The report's metrics by default: the issue's two, and the safety stops.
+DEFAULT_METRICS = ("lateral_force_rms_kN", "frame_accel_rms_ms2", "safety_stops",
+                   "hunting_share", "derailment_quotient_2m_max")  # fmt: skip
+#: Metrics where a larger value is better (the others: smaller is better).
+HIGHER_IS_BETTER = ()
+#: Learning-curve keys of evaluations.json plotted with their bands.
+CURVE_KEYS = ("mean_return", "lateral_force_rms_kN")
+
+
+class StudyError(ValueError):
+    """A study file that cannot run: names the key, the value and what was expected."""
+
+
+@dataclass(frozen=True)
+class Study:
+    name: str
+    experiments: tuple[Experiment, ...]
+    seeds: tuple[int, ...]
+    episodes: int
+    seed_start: int
+    policy: str
+    baselines: tuple[str, ...]
+    env_kwargs: dict
+    robustness: dict = field(default_factory=dict)
+    metrics: tuple[str, ...] = DEFAULT_METRICS
+    confidence: float = 0.95
+    reps: int = 2000
+    bootstrap_seed: int = 0
+    description: str = ""
+    source: str = "<mapping>"
+
+    @property
+    def heldout_seeds(self) -> list[int]:
+        return list(range(self.seed_start, self.seed_start + self.episodes))
+
+    def experiment_name(self, experiment: Experiment) -> str:
+        return Path(experiment.source).stem if experiment.source else experiment.algo
+
+    def evaluation_env_kwargs(self, experiment: Experiment | None, condition: dict | None = None):
+        """The evaluation env: the experiment's validation env (or, for the baselines, the
+        first experiment's) with the study's overrides, then the condition's; None removes."""
+        base = (experiment or self.experiments[0]).eval_env_kwargs
+        merged = {**base, **self.env_kwargs, **(condition or {})}
+        return {k: v for k, v in merged.items() if v is not None}
+
+
+def _ints(value, where: str, minimum: int = 0) -> tuple[int, ...]:
+    if not isinstance(value, list) or not value:
+        raise StudyError(f"{where} = {value!r}: expected a list of integers")
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
+            raise StudyError(f"{where}: {v!r} is not an integer >= {minimum}")
+        out.append(v)
+    if len(set(out)) != len(out):
+        raise StudyError(f"{where} = {value!r}: expected each value once")
+    return tuple(out)
+
+
+def study_from_mapping(raw: Any, source: str = "<mapping>") -> Study:
+    """Validate a parsed study file; every env is built once to check its options."""
+    from agents.evaluation import BASELINES, METRIC_KEYS
+
+    if not isinstance(raw, dict):
+        raise StudyError(f"{source}: expected a mapping at the top level")
+    for key in raw:
+        if key not in STUDY_KEYS:
+            raise StudyError(f"{source}: unknown key {key!r}: expected one of {list(STUDY_KEYS)}")
+    name = raw.get("name") or Path(source).stem
+    experiments = raw.get("experiments")
+    if not isinstance(experiments, list) or not experiments:
+        raise StudyError(f"{source}: experiments = {experiments!r}: expected a list of names")
+    seeds = _ints(raw.get("seeds"), f"{source}: seeds")
+    timesteps = raw.get("timesteps")
+    loaded = []
+    for spec in experiments:
+        try:
+            experiment = load_experiment(spec)
+            experiment = experiment.with_overrides(n_timesteps=timesteps)
+        except ExperimentError as error:
+            raise StudyError(f"{source}: experiments: {error}") from None
+        loaded.append(experiment)
+    stems = [Path(e.source).stem for e in loaded]
+    if len(set(stems)) != len(stems):
+        raise StudyError(f"{source}: experiments = {experiments!r}: expected distinct names")
+    evaluation = raw.get("evaluation") or {}
+    if not isinstance(evaluation, dict):
+        raise StudyError(f"{source}: evaluation = {evaluation!r}: expected a mapping")
+    for key in evaluation:
+        if key not in EVALUATION_KEYS:
+            raise StudyError(
+                f"{source}: evaluation: unknown key {key!r}: expected one of "
+                f"{list(EVALUATION_KEYS)}"
+            )
+    episodes = _ints([evaluation.get("episodes", 10)], f"{source}: evaluation.episodes", 1)[0]
+    seed_start = _ints([evaluation.get("seed_start", 100_000)],
+                       f"{source}: evaluation.seed_start")[0]  # fmt: skip
+    for experiment in loaded:
+        training = set(range(experiment.seed, experiment.seed + experiment.n_envs))
+        held = set(range(seed_start, seed_start + episodes))
+        if held & set(experiment.evaluation.seeds) or held & training:
+            raise StudyError(
+                f"{source}: evaluation.seed_start = {seed_start}: the held-out seeds overlap "
+                f"{Path(experiment.source).stem}'s validation or training seeds"
+            )
+    policy = evaluation.get("policy", "best")
+    if policy not in ("best", "final"):
+        raise StudyError(f"{source}: evaluation.policy = {policy!r}: expected best or final")
+    baselines = tuple(evaluation.get("baselines", ["passive", "skyhook"]))
+    for b in baselines:
+        if b not in BASELINES:
+            raise StudyError(f"{source}: evaluation.baselines: {b!r}: expected one of "
+                             f"{list(BASELINES)}")  # fmt: skip
+    env_kwargs = evaluation.get("env_kwargs") or {}
+    robustness = raw.get("robustness") or {}
+    if not isinstance(env_kwargs, dict) or not isinstance(robustness, dict):
+        raise StudyError(f"{source}: evaluation.env_kwargs and robustness: expected mappings")
+    metrics = tuple(raw.get("metrics", DEFAULT_METRICS))
+    for m in metrics:
+        if m not in METRIC_KEYS and m != "safety_stops":
+            raise StudyError(f"{source}: metrics: {m!r}: expected one of {list(METRIC_KEYS)}")
+    boot = raw.get("bootstrap") or {}
+    for key in boot:
+        if key not in BOOTSTRAP_KEYS:
+            raise StudyError(f"{source}: bootstrap: unknown key {key!r}: expected one of "
+                             f"{list(BOOTSTRAP_KEYS)}")  # fmt: skip
+    study = Study(name=str(name), experiments=tuple(loaded), seeds=seeds, episodes=episodes,
+                  seed_start=seed_start, policy=policy, baselines=baselines,
+                  env_kwargs=dict(env_kwargs), robustness=copy.deepcopy(robustness),
+                  metrics=metrics, confidence=float(boot.get("confidence", 0.95)),
+                  reps=int(boot.get("reps", 2000)), bootstrap_seed=int(boot.get("seed", 0)),
+                  description=str(raw.get("description", "")), source=source)  # fmt: skip
+    _check_envs(study)
+    return study
+
+
+def _check_envs(study: Study) -> None:
+    """Every evaluation and robustness env's options, validated before anything runs."""
+    from vtenv.env.config import EnvConfig
+
+    conditions = {"evaluation": None, **{f"robustness.{k}": v for k, v in study.robustness.items()}}
+    for experiment in study.experiments:
+        for where, condition in conditions.items():
+            if condition is not None and not isinstance(condition, dict):
+                raise StudyError(f"{study.source}: {where} = {condition!r}: expected a mapping")
+            kwargs = study.evaluation_env_kwargs(experiment, condition)
+            try:
+                EnvConfig.from_mapping(kwargs).resolve_scenario()
+            except ValueError as error:
+                raise StudyError(f"{study.source}: {where} env_kwargs {kwargs}: {error}") from None
+
+
+def resolve_study_path(spec: str | Path) -> Path:
+    path = Path(spec)
+    if path.is_file():
+        return path
+    builtin = STUDIES_DIR / f"{spec}.yaml"
+    if builtin.is_file():
+        return builtin
+    names = sorted(p.stem for p in STUDIES_DIR.glob("*.yaml"))
+    raise StudyError(f"study {str(spec)!r}: no such file; expected a YAML path or one of {names}")
+
+
+def load_study(spec: str | Path) -> Study:
+    path = resolve_study_path(spec)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as error:
+        raise StudyError(f"{path}: not valid YAML ({error})") from None
+    return study_from_mapping(raw, source=str(path))
+
+
+# --- running -----------------------------------------------------------------------------------
+def _episode_metrics(comparison) -> dict:
+    """Pooled metrics and each episode's own, per controller, as JSON-ready values."""
+    from agents.evaluation import _finite, aggregate
+
+    out = {}
+    for name, episodes in comparison.episodes.items():
+        pooled = aggregate(episodes)
+        out[name] = {
+            "pooled": {k: _finite(v) for k, v in pooled.items()},
+            "episodes": [{k: _finite(v) for k, v in aggregate([e]).items()} for e in episodes],
+        }
+    return out
+
+
+def _evaluate(study: Study, make_controllers, env_kwargs: dict) -> dict:
+    """The controllers ``make_controllers(env)`` gives, on the held-out seeds of one env."""
+    from agents.evaluation import compare
+    from agents.training import make_env
+
+    env = make_env(study.experiments[0].env_id, env_kwargs)
+    try:
+        comparison = compare(env, make_controllers(env), study.heldout_seeds)
+    finally:
+        env.close()
+    return {"env_kwargs": env_kwargs, "seeds": study.heldout_seeds,
+            "controllers": _episode_metrics(comparison)}  # fmt: skip
+
+
+def _write_json(path: Path, data) -> None:
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data, indent=2) + "\n")
+    tmp.replace(path)  # never a half-written file
+
+
+def run_study(study: Study, out: str | Path, command: list[str] | None = None, log=None,
+              progress_bar: bool = False) -> dict:  # fmt: skip
+    """Train, evaluate and report ``study`` into ``out`` (module docstring); returns the report."""
+    from agents.evaluation import make_baseline
+    from agents.training import TrainedPolicy, train
+
+    log = log or (lambda message: print(message, file=sys.stderr))
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    command = command or ["vtenv", "study", study.source, "--out", str(out)]
+    (out / "study.yaml").write_text(yaml.safe_dump(_resolved(study), sort_keys=False))
+    conditions = {"heldout": None, **study.robustness}
+    for experiment in study.experiments:
+        for seed in study.seeds:
+            run_dir = out / "runs" / study.experiment_name(experiment) / f"seed_{seed}"
+            info_path = run_dir / "run.json"
+            finished = info_path.is_file() and (
+                json.loads(info_path.read_text()).get("status") == "finished"
+            )
+            if not finished:
+                if run_dir.exists():  # an interrupted run starts again from nothing
+                    import shutil
+
+                    shutil.rmtree(run_dir)
+                train(experiment.with_overrides(seed=seed), run_dir, command,
+                      progress_bar=progress_bar, log=log)  # fmt: skip
+            policy_dir = run_dir / "best" if study.policy == "best" else run_dir
+            for label, condition in conditions.items():
+                path = run_dir / f"{label}.json" if label == "heldout" else None
+                if label != "heldout":
+                    path = run_dir / f"robustness_{label}.json"
+                if path.is_file():
+                    continue
+                policy = TrainedPolicy(policy_dir)
+                kwargs = study.evaluation_env_kwargs(experiment, condition)
+                log(f"{study.experiment_name(experiment)} seed {seed}: {label} on {kwargs}")
+                _write_json(path, _evaluate(study, lambda env, p=policy: {"agent": p}, kwargs))
+    base_dir = out / "baselines"
+    base_dir.mkdir(exist_ok=True)
+    for label, condition in conditions.items():
+        path = base_dir / ("heldout.json" if label == "heldout" else f"robustness_{label}.json")
+        if path.is_file() or not study.baselines:
+            continue
+        kwargs = study.evaluation_env_kwargs(None, condition)
+        log(f"baselines {list(study.baselines)}: {label} on {kwargs}")
+        baselines = lambda env: {n: make_baseline(n, env) for n in study.baselines}  # noqa: E731
+        _write_json(path, _evaluate(study, baselines, kwargs))
+    return write_report(study, out)
+
+
+def _resolved(study: Study) -> dict:
+    return {
+        "name": study.name,
+        "description": study.description,
+        "experiments": [e.source for e in study.experiments],
+        "seeds": list(study.seeds),
+        "evaluation": {
+            "episodes": study.episodes,
+            "seed_start": study.seed_start,
+            "policy": study.policy,
+            "baselines": list(study.baselines),
+            "env_kwargs": study.env_kwargs,
+        },  # fmt: skip
+        "robustness": study.robustness,
+        "metrics": list(study.metrics),
+        "bootstrap": {
+            "confidence": study.confidence,
+            "reps": study.reps,
+            "seed": study.bootstrap_seed,
+        },  # fmt: skip
+    }
+
+
+# --- report ------------------------------------------------------------------------------------
+def _metric(values: dict, key: str) -> float | None:
+    value = values.get(key)
+    return None if value is None else float(value)
+
+
+def _estimates(study: Study, out: Path, label: str) -> dict:
+    """controller -> metric -> Estimate dict, for the held-out set or a robustness condition."""
+    name = "heldout.json" if label == "heldout" else f"robustness_{label}.json"
+    result: dict = {}
+    for experiment in study.experiments:
+        scores: dict[str, list[float]] = {m: [] for m in study.metrics}
+        runs = 0
+        for seed in study.seeds:
+            path = out / "runs" / study.experiment_name(experiment) / f"seed_{seed}" / name
+            if not path.is_file():
+                continue
+            runs += 1
+            pooled = json.loads(path.read_text())["controllers"]["agent"]["pooled"]
+            for m in study.metrics:
+                value = _metric(pooled, m)
+                if value is not None:
+                    scores[m].append(value)
+        if runs:
+            result[study.experiment_name(experiment)] = {
+                m: interval_estimate(
+                    v,
+                    statistic="iqm",
+                    confidence=study.confidence,
+                    reps=study.reps,
+                    seed=study.bootstrap_seed,
+                ).as_dict()
+                for m, v in scores.items()
+                if v  # fmt: skip
+            }
+    path = out / "baselines" / name
+    if path.is_file():
+        for baseline, data in json.loads(path.read_text())["controllers"].items():
+            result[baseline] = {}
+            for m in study.metrics:
+                values = [_metric(e, m) for e in data["episodes"]]
+                values = [v for v in values if v is not None]
+                if values:
+                    result[baseline][m] = interval_estimate(
+                        values, statistic="mean", confidence=study.confidence, reps=study.reps,
+                        seed=study.bootstrap_seed,
+                    ).as_dict()  # fmt: skip
+    return result
+
+
+def _runs_summary(study: Study, out: Path) -> dict:
+    summary = {}
+    for experiment in study.experiments:
+        rows = []
+        for seed in study.seeds:
+            path = out / "runs" / study.experiment_name(experiment) / f"seed_{seed}" / "run.json"
+            if path.is_file():
+                info = json.loads(path.read_text())
+                rows.append({"seed": seed, "status": info.get("status"),
+                             "wall_time_s": info.get("wall_time_s"),
+                             "env_steps": info.get("env_steps")})  # fmt: skip
+        summary[study.experiment_name(experiment)] = rows
+    return summary
+
+
+def _curves(study: Study, out: Path) -> dict:
+    bands = {}
+    for experiment in study.experiments:
+        name = study.experiment_name(experiment)
+        per_key: dict[str, list] = {k: [] for k in CURVE_KEYS}
+        for seed in study.seeds:
+            path = out / "runs" / name / f"seed_{seed}" / "evaluations.json"
+            if not path.is_file():
+                continue
+            history = json.loads(path.read_text())
+            steps = [h["timesteps"] for h in history]
+            for key in CURVE_KEYS:
+                per_key[key].append((steps, [float(h[key]) for h in history]))
+        bands[name] = {}
+        for key, curves in per_key.items():
+            if curves:
+                try:
+                    band = curve_bands(curves, confidence=study.confidence, reps=500,
+                                       seed=study.bootstrap_seed)  # fmt: skip
+                except ValueError:
+                    continue
+                bands[name][key] = {k: (v.tolist() if hasattr(v, "tolist") else v)
+                                    for k, v in band.items()}  # fmt: skip
+    return bands
+
+
+def _separations(estimates: dict, metrics, agents, baselines) -> list[dict]:
+    """Each agent against each baseline: whether its interval lies wholly below (better)."""
+    rows = []
+    for agent in agents:
+        for baseline in baselines:
+            for m in metrics:
+                a, b = estimates.get(agent, {}).get(m), estimates.get(baseline, {}).get(m)
+                if a is None or b is None:
+                    continue
+                better = a["high"] < b["low"] if m not in HIGHER_IS_BETTER else a["low"] > b["high"]
+                overlap = a["low"] <= b["high"] and b["low"] <= a["high"]
+                rows.append({"agent": agent, "baseline": baseline, "metric": m,
+                             "agent_better_without_overlap": bool(better),
+                             "overlap": bool(overlap)})  # fmt: skip
+    return rows
+
+
+def write_report(study: Study, out: str | Path) -> dict:
+    """study.json, study.md and learning_curves.png from what ``out`` holds."""
+    out = Path(out)
+    agents = [study.experiment_name(e) for e in study.experiments]
+    heldout = _estimates(study, out, "heldout")
+    robustness = {label: _estimates(study, out, label) for label in study.robustness}
+    primary = study.metrics[0]
+    ranked = sorted((a for a in agents if primary in heldout.get(a, {})),
+                    key=lambda a: heldout[a][primary]["value"])  # fmt: skip
+    report = {
+        "name": study.name,
+        "evaluation_env_kwargs": study.evaluation_env_kwargs(None),
+        "heldout_seeds": study.heldout_seeds,
+        "training_seeds": list(study.seeds),
+        "statistics": {
+            "agents": "IQM over training seeds, percentile bootstrap over seeds",
+            "baselines": "mean over held-out episodes, bootstrap over episodes",
+            "confidence": study.confidence,
+            "reps": study.reps,
+        },  # fmt: skip
+        "heldout": heldout,
+        "separation": _separations(heldout, study.metrics, agents, study.baselines),
+        "robustness": robustness,
+        "runs": _runs_summary(study, out),
+        "best_agent": ranked[0] if ranked else None,
+        "learning_curves": _curves(study, out),
+    }
+    _write_json(out / "study.json", report)
+    (out / "study.md").write_text(format_report(report, study) + "\n")
+    plot_learning_curves(report, out / "learning_curves.png")
+    return report
+
+
+def _cell(e: dict | None) -> str:
+    if e is None:
+        return "-"
+    return f"{e['value']:.3g} [{e['low']:.3g}, {e['high']:.3g}] (n={e['runs']})"
+
+
+def format_report(report: dict, study: Study) -> str:
+    """The Markdown tables of study.md."""
+    lines = [f"# Study {report['name']}", "",
+             f"Held-out seeds {report['heldout_seeds'][0]}..{report['heldout_seeds'][-1]} on "
+             f"{report['evaluation_env_kwargs']}; agents: {report['statistics']['agents']}; "
+             f"baselines: {report['statistics']['baselines']}; "
+             f"{report['statistics']['confidence']:.0%} intervals.", ""]  # fmt: skip
+    controllers = list(report["heldout"])
+    header = "| controller | " + " | ".join(study.metrics) + " |"
+    rule = "|---" * (len(study.metrics) + 1) + "|"
+    lines += ["## Held out", "", header, rule]
+    for c in controllers:
+        cells = [_cell(report["heldout"][c].get(m)) for m in study.metrics]
+        lines.append(f"| {c} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "## Separation (agent interval wholly better than the baseline's)",
+        "",
+        "| agent | baseline | metric | better, no overlap |",
+        "|---|---|---|---|",
+    ]
+    for row in report["separation"]:
+        lines.append(f"| {row['agent']} | {row['baseline']} | {row['metric']} | "
+                     f"{'yes' if row['agent_better_without_overlap'] else 'no'} |")  # fmt: skip
+    for label, estimates in report["robustness"].items():
+        lines += ["", f"## Robustness: {label} {study.robustness[label]}", "", header, rule]
+        for c, values in estimates.items():
+            lines.append(f"| {c} | " + " | ".join(_cell(values.get(m)) for m in study.metrics)
+                         + " |")  # fmt: skip
+    lines += [
+        "",
+        "## Runs",
+        "",
+        "| experiment | seed | status | wall s | env steps |",
+        "|---|---|---|---|---|",
+    ]
+    for name, rows in report["runs"].items():
+        for r in rows:
+            wall = f"{r['wall_time_s']:.0f}" if r["wall_time_s"] is not None else "-"
+            lines.append(f"| {name} | {r['seed']} | {r['status']} | {wall} | {r['env_steps']} |")
+    lines += ["", f"Best agent by the IQM of {study.metrics[0]}: {report['best_agent']}"]
+    return "\n".join(lines)
+
+
+def plot_learning_curves(report: dict, path: Path) -> Path | None:
+    """Each experiment's IQM learning curve with its band, one panel per CURVE_KEYS entry."""
+    curves = report["learning_curves"]
+    if not any(curves.values()):
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(CURVE_KEYS), figsize=(5.5 * len(CURVE_KEYS), 3.6))
+    for ax, key in zip(axes, CURVE_KEYS, strict=True):
+        for name, bands in curves.items():
+            band = bands.get(key)
+            if band is None:
+                continue
+            ax.plot(band["steps"], band["value"], label=f"{name} (n={band['runs']})")
+            ax.fill_between(band["steps"], band["low"], band["high"], alpha=0.25)
+        ax.set_xlabel("env steps")
+        ax.set_ylabel(key)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{report['name']}: validation IQM and 95 % band over training seeds")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+__all__ = ["STUDIES_DIR", "Study", "StudyError", "load_study", "run_study", "study_from_mapping",
+           "write_report"]  # fmt: skip

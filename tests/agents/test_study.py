@@ -1,0 +1,90 @@
+"""Multi-seed studies (agents/study.py): a tiny study end to end, its statistics, resumption."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from agents import study as S
+from agents.statistics import iqm
+
+
+def _study_file(tmp_path, experiment, **changes):
+    raw = {
+        "name": "tiny",
+        "experiments": [str(experiment)],
+        "seeds": [3, 4],
+        "timesteps": 128,
+        "evaluation": {
+            "episodes": 2,
+            "seed_start": 100000,
+            "baselines": ["passive", "skyhook"],
+            "env_kwargs": {"episode_length_s": 0.3},
+        },  # fmt: skip
+        "robustness": {"fast": {"speed_kmh": 450}},
+        "metrics": ["lateral_force_rms_kN", "frame_accel_rms_ms2", "safety_stops"],
+        "bootstrap": {"reps": 500},
+    }
+    raw.update(changes)
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def test_a_tiny_study_trains_evaluates_reports_and_resumes(tiny_experiment, tmp_path,
+                                                            monkeypatch):  # fmt: skip
+    study = S.load_study(_study_file(tmp_path, tiny_experiment))
+    out = tmp_path / "out"
+    report = S.run_study(study, out, log=lambda m: None)
+    for seed in (3, 4):
+        run = out / "runs" / "tiny" / f"seed_{seed}"
+        assert json.loads((run / "run.json").read_text())["seed"] == seed
+        assert (run / "heldout.json").is_file() and (run / "robustness_fast.json").is_file()
+    for name in ("study.json", "study.md", "learning_curves.png", "baselines/heldout.json"):
+        assert (out / name).is_file(), name
+    # the agent's estimate is the IQM of the runs' pooled held-out values (2 runs: their mean)
+    files = [out / "runs/tiny" / f"seed_{s}/heldout.json" for s in (3, 4)]
+    pooled = [json.loads(f.read_text())["controllers"]["agent"]["pooled"] for f in files]
+    pooled = [p["lateral_force_rms_kN"] for p in pooled]
+    est = report["heldout"]["tiny"]["lateral_force_rms_kN"]
+    assert est["value"] == pytest.approx(iqm(pooled)) and est["runs"] == 2
+    assert min(pooled) - 1e-12 <= est["low"] <= est["high"] <= max(pooled) + 1e-12
+    # a baseline's estimate is the mean over the held-out episodes of each episode's value
+    base = json.loads((out / "baselines/heldout.json").read_text())["controllers"]["passive"]
+    per_episode = [e["frame_accel_rms_ms2"] for e in base["episodes"]]
+    assert report["heldout"]["passive"]["frame_accel_rms_ms2"]["value"] == pytest.approx(
+        np.mean(per_episode)
+    )
+    assert report["robustness"]["fast"]["skyhook"]["safety_stops"]["runs"] == 2
+    assert {r["baseline"] for r in report["separation"]} == {"passive", "skyhook"}
+    assert report["best_agent"] == "tiny"
+    assert "## Robustness: fast" in (out / "study.md").read_text()
+
+    # a second invocation trains and evaluates nothing again
+    def refuse(*args, **kwargs):
+        raise AssertionError("trained again")
+
+    monkeypatch.setattr("agents.training.train", refuse)
+    monkeypatch.setattr(S, "_evaluate", refuse)
+    again = S.run_study(study, out, log=lambda m: None)
+    assert again["heldout"] == report["heldout"]
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"seeds": [3, 3]}, "expected each value once"),
+        ({"seeds": "3"}, "expected a list of integers"),
+        ({"colour": 1}, "unknown key 'colour'"),
+        ({"evaluation": {"baselines": ["lqg"]}}, "'lqg': expected one of"),
+        ({"evaluation": {"seed_start": 50000}}, "overlap"),
+        ({"metrics": ["speed"]}, "metrics: 'speed'"),
+        ({"robustness": {"wet": {"friction": 3.0}}}, "robustness.wet env_kwargs"),
+    ],
+)
+def test_a_bad_study_is_named_before_anything_runs(tiny_experiment, tmp_path, changes, message):
+    with pytest.raises(S.StudyError, match=message):
+        S.load_study(_study_file(tmp_path, tiny_experiment, **changes))
