@@ -124,7 +124,7 @@ def _ints(value, where: str, minimum: int = 0) -> tuple[int, ...]:
 
 def study_from_mapping(raw: Any, source: str = "<mapping>") -> Study:
     """Validate a parsed study file; every env is built once to check its options."""
-    from agents.evaluation import BASELINES, METRIC_KEYS
+    from agents.evaluation import BASELINES, METRIC_KEYS, SAFETY_KEYS
 
     if not isinstance(raw, dict):
         raise StudyError(f"{source}: expected a mapping at the top level")
@@ -181,9 +181,10 @@ def study_from_mapping(raw: Any, source: str = "<mapping>") -> Study:
     if not isinstance(env_kwargs, dict) or not isinstance(robustness, dict):
         raise StudyError(f"{source}: evaluation.env_kwargs and robustness: expected mappings")
     metrics = tuple(raw.get("metrics", DEFAULT_METRICS))
+    known = (*METRIC_KEYS, *SAFETY_KEYS)
     for m in metrics:
-        if m not in METRIC_KEYS and m != "safety_stops":
-            raise StudyError(f"{source}: metrics: {m!r}: expected one of {list(METRIC_KEYS)}")
+        if m not in known:
+            raise StudyError(f"{source}: metrics: {m!r}: expected one of {list(known)}")
     boot = raw.get("bootstrap") or {}
     for key in boot:
         if key not in BOOTSTRAP_KEYS:
