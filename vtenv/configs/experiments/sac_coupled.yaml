@@ -4,7 +4,7 @@
 #     vtenv train configs/experiments/sac_coupled.yaml --out runs/sac_coupled
 #
 # Training track: lumped (rail masses on the flexible track's point stiffness), which reproduces
-# the flexible track's hunting metrics within 10 % (benchmarks/track_surrogate.py) at about 3.5x
+# the flexible track's hunting metrics within 10 % (benchmarks/track_surrogate.py) at 2.2-3.6x
 # its speed; validation (best-model selection) on the flexible track at 400 km/h, fixed wheel.
 # Randomised per episode (vtenv/env/domain.py): speed 360-440 km/h; back-to-back 1.357-1.362 m
 # (S1002/UIC60 1:40 equivalent conicity 0.13-0.22 at 3 mm, 0.03-0.38 at 1 mm); friction
