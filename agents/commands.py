@@ -218,3 +218,22 @@ __all__ = [
     "cmd_train",
     "critical_speed",
 ]
+
+
+def cmd_study(args, command: list[str]) -> int:
+    from agents.study import StudyError, load_study, run_study, write_report
+
+    try:
+        study = load_study(args.study)
+    except StudyError as error:
+        raise InputError("STUDY", args.study, str(error)) from None
+    out = Path(args.out)
+    if args.report_only:
+        if not out.is_dir():
+            raise InputError("--out", out, "expected the directory of a study that has run")
+        write_report(study, out)
+    else:
+        run_study(study, out, command, log=_log, progress_bar=args.progress)
+    print((out / "study.md").read_text())
+    _log(f"wrote {out / 'study.json'}, {out / 'study.md'}, {out / 'learning_curves.png'}")
+    return 0

@@ -72,6 +72,24 @@ def test_a_tiny_study_trains_evaluates_reports_and_resumes(tiny_experiment, tmp_
     again = S.run_study(study, out, log=lambda m: None)
     assert again["heldout"] == report["heldout"]
 
+    # the command: --report-only rewrites the report from the directory
+    from vtenv.cli import main
+
+    (out / "study.md").unlink()
+    assert main(["study", study.source, "--out", str(out), "--report-only"]) == 0
+    assert (out / "study.md").is_file()
+
+
+def test_the_study_command_names_bad_input(tmp_path, capsys):
+    from vtenv.cli import main
+
+    assert main(["study", "no_such_study", "--out", str(tmp_path / "o")]) == 2
+    assert "no such file" in capsys.readouterr().err
+    assert main(["study", "coupled_track_agents", "--out", str(tmp_path / "none"),
+                 "--report-only"]) == 2  # fmt: skip
+    assert "expected the directory of a study that has run" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
 
 @pytest.mark.parametrize(
     ("changes", "message"),

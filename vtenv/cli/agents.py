@@ -110,11 +110,13 @@ def register(commands, formatter) -> dict:
     """Add the agents' commands to the subparsers ``commands``; returns their name -> handler."""
     _add_agent_commands(commands, formatter)
     _add_report_command(commands, formatter)
+    _add_study_command(commands, formatter)
     return {
         "train": _cmd_train,
         "evaluate": _cmd_evaluate,
         "speed-sweep": _cmd_speed_sweep,
         "readme-tables": _cmd_readme_tables,
+        "study": _cmd_study,
     }
 
 
@@ -194,6 +196,43 @@ def _add_report_command(commands, formatter) -> None:
         "--sweep", action="append", default=None, metavar="FILE", help="speed-sweep JSON (repeat)"
     )
     tables.add_argument("--readme", default="README.md", metavar="FILE", help="default README.md")
+
+
+_STUDY_DESCRIPTION = """\
+Trains every experiment of a study file (configs/studies/*.yaml) from each of its training seeds,
+evaluates each trained policy and the classical baselines on the same held-out seeds of the
+evaluation env (the flexible track) and in the robustness conditions, and writes DIR/study.json,
+DIR/study.md (per metric: interquartile mean over training seeds with its 95 % stratified
+bootstrap interval, baselines' mean over episodes with theirs; which agents beat which baseline
+without overlapping intervals; the robustness tables; wall time and env steps per run) and
+DIR/learning_curves.png (validation IQM and band against env steps). A study that stopped goes
+on where it was: finished runs and evaluations are kept. --report-only rewrites the report from
+what DIR holds."""
+
+
+def _add_study_command(commands, formatter) -> None:
+    study = commands.add_parser(
+        "study",
+        help="several algorithms x training seeds, judged with IQM and bootstrap intervals",
+        description=_STUDY_DESCRIPTION,
+        epilog="example:\n  vtenv study configs/studies/coupled_track_agents.yaml "
+        "--out runs/coupled_track_agents",
+        formatter_class=formatter,
+    )
+    study.add_argument(
+        "study", metavar="STUDY", help="study YAML, or a built-in name (configs/studies/NAME.yaml)"
+    )
+    study.add_argument("--out", required=True, metavar="DIR", help="the study directory")
+    study.add_argument(
+        "--report-only", action="store_true", help="rewrite the report; train nothing"
+    )
+    study.add_argument("--progress", action="store_true", help="SB3 progress bars while training")
+
+
+def _cmd_study(args, command):
+    from agents.commands import cmd_study
+
+    return cmd_study(args, command)
 
 
 def _cmd_readme_tables(args, command):
