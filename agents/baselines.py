@@ -9,13 +9,16 @@ yaw-damper order 1L, 1R, 2L, 2R), so it works with ``actuators=4`` and ``actuato
     action, state = controller.predict(obs, state=None, episode_start=None, deterministic=True)
 
 ``obs`` may be one observation (n,) or a batch (b, n) (as from a VecEnv); the action has the
-matching shape. The controllers are memoryless: ``state`` is returned unchanged.
+matching shape. The controllers here are memoryless: ``state`` is returned unchanged (the LQR
+controller keeps its observer's estimate itself and restarts it on ``episode_start``).
 
 | controller | law | default gains |
 |---|---|---|
 | PassiveController | zero active force (``mode="hybrid"``: passive dampers alone) | - |
 | SkyhookController | M_i = -c_sky psi_dot_i (frame yaw-rate gyro) | c_sky = 400 kN m s/rad |
 | RelativeYawPDController | M_i = -(k_p theta_i + k_d theta_dot_i) | k_d = 400 kN m s/rad, k_p 0 |
+| LqrController (agents.lqr) | LQR on a Kalman estimate of the linearised lateral state | rho = 10 |
+|  | (the kernels' Jacobian at the running equilibrium); it keeps that estimate |  |
 
 Each bogie's moment M_i is split as +M/(2d) on its left and -M/(2d) on its right damper. The
 relative-yaw PD is an active yaw spring-damper between bogie and body: theta_i =

@@ -104,7 +104,7 @@ METRIC_LABELS = {
     "safety_stops": "safety stops",
 }
 
-BASELINES = ("passive", "skyhook", "pd")
+BASELINES = ("passive", "skyhook", "pd", "lqr")
 SPERLING_SECTION_S = 5.0  # GB/T 5599-2019 sections
 _CARBODY_LATERAL = V.dof(V.CARBODY, V.LATERAL)
 
@@ -112,11 +112,13 @@ _CARBODY_LATERAL = V.dof(V.CARBODY, V.LATERAL)
 def make_baseline(name: str, env):
     """A classical controller of :mod:`agents.baselines` by its short name."""
     from agents.baselines import PassiveController, RelativeYawPDController, SkyhookController
+    from agents.lqr import LqrController
 
     factories = {
         "passive": PassiveController,
         "skyhook": SkyhookController,
         "pd": RelativeYawPDController,
+        "lqr": LqrController,
     }
     if name not in factories:
         raise ValueError(f"baseline = {name!r}: expected one of {list(factories)}")

@@ -41,8 +41,9 @@ Kind ``evaluate`` (a study over env keys): the keys of ``set``, ``grid`` and ``r
 env's own config keys (:class:`vtenv.env.config.EnvConfig`, e.g. ``speed_kmh``, ``track``,
 ``irregularity_scale``, ``irregularity_spectrum``, ``conicity``, ``wheel_profile``,
 ``friction``, ``observation_noise``, ``observation_delay_steps``, ``actuator_bandwidth_hz``;
-not dotted), plus three run keys: ``controller`` (required: ``passive``, ``skyhook``, ``pd``, or a
-policy directory of ``vtenv train``, relative to SWEEP.yaml), ``seed_start`` (first held-out
+not dotted), plus three run keys: ``controller`` (required: a baseline of
+:data:`agents.evaluation.BASELINES` -- ``passive``, ``skyhook``, ``pd``, ``lqr`` -- or a policy
+directory of ``vtenv train``, relative to SWEEP.yaml), ``seed_start`` (first held-out
 seed, default the experiment's ``test_seed_start``) and ``episodes`` (default 5). A run's env is
 the experiment's evaluation env with those keys set (a ``speed_kmh`` replaces the experiment's
 ``speed_range_kmh``); every run is checked as the env checks its options
@@ -618,7 +619,7 @@ def _expand_evaluate(sweep: Sweep, check: bool) -> list[Run]:
             if options["controller"] is None:
                 raise ValueError(
                     "controller: not given; expected controller in set, grid or random "
-                    "(passive, skyhook, pd or a policy directory)"
+                    "(passive, skyhook, pd, lqr or a policy directory)"
                 )
             if not _is_count(options["seed_start"], 0):
                 raise ValueError(
