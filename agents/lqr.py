@@ -48,8 +48,8 @@ classical controllers but more wheel lateral force than skyhook and an actuator 
 its small-amplitude 0.38, the linear hunting mode grows at 9 1/s (damping ratio -0.135 at
 10.6 Hz), and even the cheapest stabilising feedback (rho large: the gain tends to the
 minimum-energy one, which mirrors the unstable poles) needs strong forces; at the 1-3 mm of
-running the conicity is 0.19-0.23 and skyhook's weaker damping suffices. rho from 1 to 1000
-moved the force r.m.s. by < 15 %.
+running the conicity is 0.19-0.23 and skyhook's weaker damping suffices. rho = 1, 10, 100 gave
+12.1, 11.8, 11.7 kN force r.m.s. (2 seeds, 3 s, an earlier observer tuning).
 """
 
 from __future__ import annotations
