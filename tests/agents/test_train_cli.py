@@ -71,9 +71,9 @@ def test_evaluate_needs_a_controller(capsys):
 def test_evaluate_rejects_an_unknown_baseline(capsys):
     from vtenv.cli import main
 
-    assert main(["evaluate", "--baseline", "lqr"]) == 2
+    assert main(["evaluate", "--baseline", "hinf"]) == 2  # lqr is one since issue 17
     err = capsys.readouterr().err
-    assert "'lqr'" in err and "skyhook" in err
+    assert "'hinf'" in err and "skyhook" in err and "lqr" in err
 
 
 def test_evaluate_rejects_a_directory_without_a_model(tmp_path, capsys):
