@@ -77,7 +77,7 @@ def _add_comparison_arguments(parser) -> None:
         "--baseline",
         action="append",
         metavar="NAME",
-        help="classical controller on the same seeds: passive, skyhook or pd (repeatable)",
+        help="classical controller on the same seeds: passive, skyhook, pd or lqr (repeatable)",
     )
     parser.add_argument(
         "--episodes", type=_episodes, default=5, metavar="N", help="held-out episodes (default 5)"
