@@ -57,13 +57,17 @@ def _assert_same(a, b, label):
     assert (a.steps, a.time, a.position) == (b.steps, b.time, b.position), label
 
 
-def test_each_car_is_bit_identical_to_its_lone_run(template):
+@pytest.mark.parametrize("threads", [1, 2, 3])
+def test_each_car_is_bit_identical_to_its_lone_run(template, threads):
+    """On one thread, on two (blocks of 2 and 1 cars) and on three (a car per thread): each car
+    with its own scratch, so the threads' cars cannot disturb each other."""
     n = 3
     batched, alone = _copies(template, n), _copies(template, n)
     for b in range(n):
         _setup(batched[b], b)
         _setup(alone[b], b)
-    batch = SimulationBatch(batched)
+    batch = SimulationBatch(batched, threads=threads)
+    assert batch.threads == threads
     for chunk in (1, 7, 40, 40):  # several calls: the step counter and position carry over
         for b in range(n):
             batched[b].active_force[1] += 100.0  # forces changed between calls, as the env does
@@ -99,7 +103,7 @@ def test_stopped_cars_are_untouched_and_a_diverging_car_stops_alone(template):
     # car 2 leaves the physical range: a lateral offset beyond the divergence limit
     for sim in (batched[2], alone[2]):
         sim.perturb(V.CARBODY, V.LATERAL, 0.2)
-    batch = SimulationBatch(batched)
+    batch = SimulationBatch(batched, threads=3)
     before = batched[1].q.copy()
     errors = batch.advance(20, running=np.array([True, False, True]))
     assert errors[0] is None and errors[1] is None
@@ -119,5 +123,8 @@ def test_cars_must_share_car_and_track(car, template):
         SimulationBatch([copy.deepcopy(template), Simulation(car, speed=80.0, track=other)])
     with pytest.raises(ValueError, match="expected at least one Simulation"):
         SimulationBatch([])
+    with pytest.raises(ValueError, match="threads = 0: expected an integer >= 1"):
+        SimulationBatch([copy.deepcopy(template)], threads=0)
+    assert SimulationBatch(_copies(template, 2), threads=8).threads == 2  # at most one per car
     with pytest.raises(ValueError, match="running: shape"):
         SimulationBatch([copy.deepcopy(template)]).advance(1, running=np.ones(2, bool))

@@ -9,14 +9,25 @@ simulation (``reset``, ``perturb``, ``evaluate``, ``advance``) keeps working on 
 simulation's :func:`~vtenv.physics.solver.integrate`, so vehicle b's results are bit-identical
 to a single simulation run alone (``tests/physics/test_batch_integrate.py``).
 
-Shared (read-only) between the vehicles: the vehicle, design, contact and Kalker tables, the
-track model arrays and the kernels' scratch arrays. Per vehicle: the state, speed, position,
-step count and the irregularity table, padded to the longest with its edge values (the lookup
-inside a vehicle's own table is unchanged; :meth:`Simulation.check_covered` keeps the run
-inside it).
+Shared (read-only) between the vehicles: the vehicle, design, contact and Kalker tables and
+the track model arrays. Per vehicle: the state, speed, position, step count and the
+irregularity table, padded to the longest with its edge values (the lookup inside a vehicle's
+own table is unchanged; :meth:`Simulation.check_covered` keeps the run inside it).
+
+All cores: the cars are cut into ``threads`` contiguous blocks, each advanced by its own call of
+the batch kernel (jitted with ``nogil=True``) on a Python thread, with its own set of the
+kernels' scratch arrays (the vehicle's ``_work`` tuple and the flexible track's ``work``; the
+contact scan is allocated per call). Threads rather than numba's ``parallel=True``: numba's
+fork-safe threading layer (workqueue) may not be entered from two threads at once and its
+OpenMP layer is not fork-safe, while the batch runs inside vector-env worker processes that
+Ray or multiprocessing may fork. A block's cars get exactly the operations of a lone
+simulation, so each car's results stay bit-identical whatever the number of threads.
 """
 
 from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -41,6 +52,19 @@ STATE_ARRAYS = (
 _IRR_ENTRIES = (7, 8, 9)
 
 
+def available_cores() -> int:
+    """The CPU cores this process may run on (its affinity where the OS reports one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _fresh_scratch(arrays: tuple) -> tuple:
+    """A new set of scratch arrays shaped as ``arrays`` (one per concurrent kernel call)."""
+    return tuple(np.zeros_like(a) for a in arrays)
+
+
 def _same(a, b) -> bool:
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         return np.shape(a) == np.shape(b) and np.array_equal(a, b)
@@ -53,14 +77,19 @@ class SimulationBatch:
     | argument | meaning |
     |---|---|
     | sims | simulations of the same car (tables), track model, contact, dt, passive dampers |
+    | threads | blocks of cars advanced concurrently; None: one per available core, at most B |
 
     After construction ``sims[b].q`` is ``self.q[b]`` (and so on for :data:`STATE_ARRAYS`).
     """
 
-    def __init__(self, sims: list[Simulation]):
+    def __init__(self, sims: list[Simulation], threads: int | None = None):
         sims = list(sims)
         if not sims:
             raise ValueError("SimulationBatch: expected at least one Simulation, got none")
+        if threads is None:
+            threads = available_cores()
+        if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
+            raise ValueError(f"threads = {threads!r}: expected an integer >= 1 (or None)")
         first = sims[0]
         for b, sim in enumerate(sims[1:], start=1):
             for what, a, c in (
@@ -96,7 +125,14 @@ class SimulationBatch:
         self._flex = (flex.model, flex.shift_model, flex.work)
         self._lumped_model = first._lumped_arrays.model
         self._relax = first._relax
-        self._work = first._work
+        # blocks of cars [lo, hi), one per thread, each with its own scratch arrays
+        self.threads = min(int(threads), self.size)
+        edges = np.linspace(0, self.size, self.threads + 1).round().astype(int)
+        self._blocks = [(int(lo), int(hi)) for lo, hi in zip(edges[:-1], edges[1:], strict=True)]
+        self._scratch = [(_fresh_scratch(first._work), _fresh_scratch(flex.work))
+                         for _ in self._blocks]  # fmt: skip
+        self._pool: ThreadPoolExecutor | None = None
+        self._pool_pid = 0
         self.status = np.zeros(self.size, dtype=np.int64)
         self.info = np.zeros((self.size, INFO_SIZE))
         self._step_counter = np.zeros(self.size, dtype=np.int64)
@@ -134,6 +170,29 @@ class SimulationBatch:
             raise ValueError(f"running: shape {running.shape}, expected ({self.size},)")
         return running
 
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_pool"], state["_pool_pid"] = None, 0  # threads are not copied or pickled
+        return state
+
+    def _run_blocks(self, block) -> None:
+        """``block(k, lo, hi)`` for every block of cars: the first on this thread, the others
+        on the pool's threads (the kernels release the GIL), all finished on return. The pool
+        is made again in a forked child (a fork keeps only the forking thread)."""
+        blocks = self._blocks
+        if len(blocks) == 1:
+            block(0, *blocks[0])
+            return
+        if self._pool is None or self._pool_pid != os.getpid():
+            self._pool = ThreadPoolExecutor(max_workers=len(blocks) - 1,
+                                            thread_name_prefix="vtenv-batch")  # fmt: skip
+            self._pool_pid = os.getpid()
+        futures = [self._pool.submit(block, k, lo, hi) for k, (lo, hi) in enumerate(blocks)
+                   if k > 0]  # fmt: skip
+        block(0, *blocks[0])
+        for future in futures:
+            future.result()
+
     def advance(self, n_steps: int, running=None) -> list[SimulationDiverged | None]:
         """Advance every vehicle with ``running[b]`` (default all) by ``n_steps`` steps.
 
@@ -146,17 +205,26 @@ class SimulationBatch:
             self._step_counter[b] = sim.steps
             self._s0[b] = sim.position
             self._speed[b] = sim.speed
-        flex_model, flex_shift, flex_work = self._flex
-        integrate_batch(
-            n_steps, self.dt, running, self._step_counter, self._s0, self._speed, self.q,
-            self.qd, self.acc_prev, self.damper_state, self.damper_rate_prev, self.active_force,
-            self._passive, self._shared_model, self._irr_s0, self._irr_ds, self.irregularity,
-            self.force, self.acc, self.damper_rate, self.damper_force, self.wheel_out,
-            self.creep_state, self._relax, self._work, self._track_kind, self.track_q,
-            self.track_qd, self.track_acc, self.track_acc_prev, self.rail_motion,
-            self.rail_loads, self._wheel_x, flex_model, flex_shift, flex_work, self.segment,
-            self._lumped_model, self.status, self.info,
-        )  # fmt: skip
+        flex_model, flex_shift, _ = self._flex
+
+        def block(k, lo, hi):
+            work, flex_work = self._scratch[k]
+            integrate_batch(
+                n_steps, self.dt, running[lo:hi], self._step_counter[lo:hi], self._s0[lo:hi],
+                self._speed[lo:hi], self.q[lo:hi], self.qd[lo:hi], self.acc_prev[lo:hi],
+                self.damper_state[lo:hi], self.damper_rate_prev[lo:hi],
+                self.active_force[lo:hi], self._passive, self._shared_model,
+                self._irr_s0[lo:hi], self._irr_ds[lo:hi], self.irregularity[lo:hi],
+                self.force[lo:hi], self.acc[lo:hi], self.damper_rate[lo:hi],
+                self.damper_force[lo:hi], self.wheel_out[lo:hi], self.creep_state[lo:hi],
+                self._relax, work, self._track_kind, self.track_q[lo:hi], self.track_qd[lo:hi],
+                self.track_acc[lo:hi], self.track_acc_prev[lo:hi], self.rail_motion[lo:hi],
+                self.rail_loads[lo:hi], self._wheel_x[lo:hi], flex_model, flex_shift,
+                flex_work, self.segment[lo:hi], self._lumped_model, self.status[lo:hi],
+                self.info[lo:hi],
+            )  # fmt: skip
+
+        self._run_blocks(block)
         errors: list[SimulationDiverged | None] = [None] * self.size
         for b, sim in enumerate(self.sims):
             if not running[b]:
@@ -187,18 +255,29 @@ class SimulationBatch:
             self._start[b] = sim.start
             self._speed[b] = sim.speed
         force, command, decay, max_change, force_limit = actuators
-        flex_model, flex_shift, flex_work = self._flex
-        control_step_batch(
-            n_updates, steps_per_update, self.dt, running, self._step_counter, self._start,
-            self._speed, self.q, self.qd, self.acc_prev, self.damper_state,
-            self.damper_rate_prev, self.active_force, self._passive, self._shared_model,
-            self._irr_s0, self._irr_ds, self.irregularity, self.force, self.acc,
-            self.damper_rate, self.damper_force, self.wheel_out, self.creep_state, self._relax,
-            self._work, self._track_kind, self.track_q, self.track_qd, self.track_acc,
-            self.track_acc_prev, self.rail_motion, self.rail_loads, self._wheel_x, flex_model,
-            flex_shift, flex_work, self.segment, self._lumped_model, force, command, decay,
-            max_change, force_limit, *samples, self.status, self.updates, self.info,
-        )  # fmt: skip
+        frame_lateral, wheelset_lateral, *sampled = samples
+        flex_model, flex_shift, _ = self._flex
+
+        def block(k, lo, hi):
+            work, flex_work = self._scratch[k]
+            control_step_batch(
+                n_updates, steps_per_update, self.dt, running[lo:hi],
+                self._step_counter[lo:hi], self._start[lo:hi], self._speed[lo:hi],
+                self.q[lo:hi], self.qd[lo:hi], self.acc_prev[lo:hi], self.damper_state[lo:hi],
+                self.damper_rate_prev[lo:hi], self.active_force[lo:hi], self._passive,
+                self._shared_model, self._irr_s0[lo:hi], self._irr_ds[lo:hi],
+                self.irregularity[lo:hi], self.force[lo:hi], self.acc[lo:hi],
+                self.damper_rate[lo:hi], self.damper_force[lo:hi], self.wheel_out[lo:hi],
+                self.creep_state[lo:hi], self._relax, work, self._track_kind,
+                self.track_q[lo:hi], self.track_qd[lo:hi], self.track_acc[lo:hi],
+                self.track_acc_prev[lo:hi], self.rail_motion[lo:hi], self.rail_loads[lo:hi],
+                self._wheel_x[lo:hi], flex_model, flex_shift, flex_work, self.segment[lo:hi],
+                self._lumped_model, force[lo:hi], command[lo:hi], decay, max_change,
+                force_limit, frame_lateral, wheelset_lateral, *(a[lo:hi] for a in sampled),
+                self.status[lo:hi], self.updates[lo:hi], self.info[lo:hi],
+            )  # fmt: skip
+
+        self._run_blocks(block)
         errors: list[SimulationDiverged | None] = [None] * self.size
         for b, sim in enumerate(self.sims):
             if not running[b]:

@@ -307,7 +307,7 @@ def integrate(
     return STATUS_OK, written
 
 
-@njit
+@njit(nogil=True)
 def integrate_batch(
     n_steps,
     dt,
@@ -361,8 +361,10 @@ def integrate_batch(
     vehicle's table padded to the longest (the lookup is exact inside a vehicle's own table,
     which the caller guarantees covers its run). ``shared_model`` is the vehicle/contact tuple
     of :func:`integrate`'s ``model`` without its irregularity entries (irr_s0, irr_ds, table);
-    ``relax``, ``work`` (scratch), ``passive_dampers`` and the track models are shared, since
-    every vehicle runs the same car on the same track. Vehicle ``b`` gets exactly the
+    ``relax``, ``passive_dampers`` and the track models are shared, since every vehicle runs
+    the same car on the same track; ``work`` and ``flex_work`` are scratch, written by every
+    step (one set per concurrent call: the GIL is released, so
+    :class:`~vtenv.physics.batch.SimulationBatch` runs blocks of cars on threads). Vehicle ``b`` gets exactly the
     operations a single :func:`integrate` call would apply to it, so its results are
     bit-identical. ``status[b]`` is STATUS_OK or STATUS_DIVERGED (``info[b]`` as in
     :func:`integrate`); a vehicle that diverges stops there, the others run on.
@@ -483,7 +485,7 @@ def control_step(n_updates, steps_per_update, dt, step_counter, start, speed, q,
     )  # fmt: skip
 
 
-@njit
+@njit(nogil=True)
 def control_step_batch(n_updates, steps_per_update, dt, running, step_counter, start, speed, q,
                        qd, acc_prev, damper_state, damper_rate_prev, active_force,
                        passive_dampers, shared_model, irr_s0, irr_ds, irregularity, force, acc,
