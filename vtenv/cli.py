@@ -1205,8 +1205,13 @@ def _simulate_files(
         files["wheel_forces.png"] = figures.wheel_forces_png(named, summary, design)
         files["derailment_quotient.png"] = figures.derailment_quotient_png(named, summary, design)
         files["accelerations.png"] = figures.accelerations_png(results.t, named, summary)
+    from vtenv.physics.step_rule import given_step
+
     extra = dict(notes)
     extra["wall_s"] = summary["wall_s"]
+    # the integration step and the rule that chose it (dt_s: auto) or "given"
+    extra["step"] = getattr(sim, "step_choice", None) or given_step(sim.dt)
+    extra["step"] = extra["step"].to_dict()
     extra["files"] = ["run.json", *files]
     if csv_wanted:
         extra["timeseries_csv_notes"] = CSV_NOTES

@@ -153,7 +153,7 @@ class Scenario:
     | duration_s | s | - | simulated time |
     | description | - | "" | free text |
     | vehicle_overrides | - | none | keys of the vehicle YAML to replace (nested mappings merge) |
-    | dt_s | s | 1e-4 | integration step |
+    | dt_s | s | 1e-4 | integration step; "auto": the step rule's (vtenv/physics/step_rule.py) |
     | record_rate_hz | Hz | 500 | recording rate (a divisor of 1/dt) |
     | track, irregularity, contact, initial | - | - | see their classes |
     """
@@ -164,7 +164,7 @@ class Scenario:
     duration_s: float
     description: str = ""
     vehicle_overrides: dict | None = None
-    dt_s: float = 1.0e-4
+    dt_s: float | str = 1.0e-4
     record_rate_hz: float = 500.0
     track: TrackConfig = field(default_factory=TrackConfig)
     irregularity: IrregularityConfig = field(default_factory=IrregularityConfig)
@@ -176,8 +176,12 @@ class Scenario:
         check_speed("speed_kmh", self.speed_kmh)
         finite_positive("duration_s", self.duration_s)
         finite_positive("record_rate_hz", self.record_rate_hz)
-        if not (0.0 < self.dt_s <= 1.0e-3):
-            raise ValueError(f"dt_s = {self.dt_s!r}: expected 0 < dt <= 1e-3 s (about 1e-4)")
+        if self.dt_s == AUTO_STEP:
+            return  # the rule picks a step that divides the record period (build)
+        if isinstance(self.dt_s, str) or not (0.0 < self.dt_s <= 1.0e-3):
+            raise ValueError(
+                f"dt_s = {self.dt_s!r}: expected 0 < dt <= 1e-3 s (about 1e-4) or {AUTO_STEP!r}"
+            )
         steps = 1.0 / (self.record_rate_hz * self.dt_s)
         if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
             raise ValueError(
@@ -337,6 +341,10 @@ def validate(scenario: Scenario) -> None:
         check_segment_covers(track, vehicle.geometry, field)
 
 
+#: ``dt_s`` value that asks for the step rule's step (:mod:`vtenv.physics.step_rule`).
+AUTO_STEP = "auto"
+
+
 def build(scenario: Scenario):
     """The :class:`~vtenv.physics.simulator.Simulation` of a scenario, perturbed as asked.
 
@@ -385,7 +393,7 @@ def build(scenario: Scenario):
         design=design,
         irregularity=irregularity,
         contact=scenario.contact,
-        dt=scenario.dt_s,
+        dt=1.0e-4 if scenario.dt_s == AUTO_STEP else scenario.dt_s,
         start=scenario.track.start_m,
         track=scenario.track.model,
         track_spec=scenario.track.spec,
@@ -393,6 +401,17 @@ def build(scenario: Scenario):
             scenario.track.segment_length_m if scenario.track.model == "flexible" else None
         ),
     )
+    from vtenv.physics.step_rule import given_step
+
+    if scenario.dt_s != AUTO_STEP:
+        sim.step_choice = given_step(scenario.dt_s)
+    elif isinstance(vehicle, FreightWagon):
+        raise ValueError(
+            f"dt_s = {AUTO_STEP!r}: the step rule covers the passenger cars' model; give dt_s "
+            "(about 1e-4 s) for a freight wagon"
+        )
+    else:
+        sim.choose_step(scenario.record_rate_hz)  # at the static equilibrium, before the kick
     for w in V.WHEELSETS:
         sim.perturb(w, V.LATERAL, scenario.initial.wheelset_lateral_mm * 1e-3)
     sim.perturb(V.CARBODY, V.LATERAL, scenario.initial.carbody_lateral_mm * 1e-3)

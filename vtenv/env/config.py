@@ -102,7 +102,7 @@ class EnvConfig:
     | friction | - | scen. | wheel-rail friction coefficient, 0 < mu <= 1 |
     | episode_length_s | s | scen. duration_s | simulated time of an episode, then truncated |
     | control_rate_hz | Hz | 100 | agent steps per second; 1/(rate dt) an integer |
-    | dt_s | s | scen. (1e-4) | physics step (Zhai's method) |
+    | dt_s | s | scen. (1e-4) | physics step (Zhai's method); "auto": the step rule's |
     | actuator_update_hz | Hz | 1000 | actuator model and safety monitors' rate |
     | mode | - | "hybrid" | "hybrid": passive yaw dampers kept; "active": removed |
     | actuators | - | 4 | 4: 1L, 1R, 2L, 2R; 2: per bogie, +F left and -F right |
@@ -148,7 +148,7 @@ class EnvConfig:
     friction: float | None = None
     episode_length_s: float | None = None
     control_rate_hz: float = 100.0
-    dt_s: float | None = None
+    dt_s: float | str | None = None
     actuator_update_hz: float = 1000.0
     mode: str = "hybrid"
     actuators: int = 4
@@ -250,7 +250,7 @@ class EnvConfig:
             set_("conicity", c)
         for key in ("back_to_back_m", "friction", "episode_length_s", "dt_s", "start_m"):
             value = getattr(self, key)
-            if value is not None:
+            if value is not None and not (key == "dt_s" and value == "auto"):
                 set_(key, _number(key, value, positive=key != "start_m"))
         if self.friction is not None and self.friction > 1.0:
             raise ValueError(f"friction = {self.friction!r}: expected 0 < mu <= 1")
@@ -312,7 +312,7 @@ class EnvConfig:
         for term in REWARD_TERMS:
             key = f"reward_{term}"
             set_(key, _number(key, getattr(self, key), allow_zero=True))
-        if self.dt_s is not None and self.dt_s > 1.0e-3:
+        if self.dt_s not in (None, "auto") and self.dt_s > 1.0e-3:
             raise ValueError(f"dt_s = {self.dt_s!r}: expected 0 < dt <= 1e-3 s (about 1e-4)")
 
     # --- derived -----------------------------------------------------------------------------
@@ -347,7 +347,9 @@ class EnvConfig:
             changes["speed_kmh"] = self.speed_range_kmh[1]
         if self.episode_length_s is not None:
             changes["duration_s"] = self.episode_length_s
-        if self.dt_s is not None:
+        if self.dt_s == "auto":
+            changes["dt_s"] = self.dt_s  # the step rule's step, chosen by the environment
+        elif self.dt_s is not None:
             changes["dt_s"] = self.dt_s
             # the scenario's record rate is for `vtenv simulate`; keep it valid for this dt
             changes["record_rate_hz"] = 1.0 / self.dt_s

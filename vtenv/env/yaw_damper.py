@@ -98,7 +98,35 @@ class YawDamperEnv(gym.Env):
         self.scenario = scenario
         vehicle = scenario.vehicle_params()
         self.vehicle = vehicle
-        dt = scenario.dt_s
+        self.episode_length_s = scenario.duration_s
+        self.episode_steps = max(1, int(round(scenario.duration_s * cfg.control_rate_hz)))
+        if cfg.speed_range_kmh is not None:
+            lo, hi = cfg.speed_range_kmh
+        else:
+            lo = hi = scenario.speed_kmh
+        self.speed_range = (lo / 3.6, hi / 3.6)
+        self.metadata = dict(self.metadata, render_fps=float(cfg.control_rate_hz))
+
+        self.sim = Simulation(
+            vehicle,
+            self.speed_range[1],
+            design=scenario.track.design_geometry(),
+            irregularity=None,
+            contact=scenario.contact,
+            dt=1.0e-4 if scenario.dt_s == "auto" else scenario.dt_s,
+            start=scenario.track.start_m,
+            passive_yaw_dampers=cfg.mode == "hybrid",
+            track=scenario.track.model,
+            track_spec=scenario.track.spec,
+        )
+        sim = self.sim
+        if scenario.dt_s == "auto":
+            # the rule at the lowest speed of the range (creep damping grows as 1 / V), with a
+            # step dividing the actuator update
+            sim.set_speed(self.speed_range[0])
+            sim.choose_step(cfg.actuator_update_hz)
+            sim.set_speed(self.speed_range[1])
+        dt = sim.dt
         per_control = 1.0 / (cfg.control_rate_hz * dt)
         updates = cfg.actuator_update_hz / cfg.control_rate_hz
         if not _is_integer(per_control):
@@ -115,28 +143,6 @@ class YawDamperEnv(gym.Env):
         self.control_dt = 1.0 / cfg.control_rate_hz
         self.updates_per_step = int(round(updates))
         self.physics_per_update = int(round(per_control)) // self.updates_per_step
-        self.episode_length_s = scenario.duration_s
-        self.episode_steps = max(1, int(round(scenario.duration_s * cfg.control_rate_hz)))
-        if cfg.speed_range_kmh is not None:
-            lo, hi = cfg.speed_range_kmh
-        else:
-            lo = hi = scenario.speed_kmh
-        self.speed_range = (lo / 3.6, hi / 3.6)
-        self.metadata = dict(self.metadata, render_fps=float(cfg.control_rate_hz))
-
-        self.sim = Simulation(
-            vehicle,
-            self.speed_range[1],
-            design=scenario.track.design_geometry(),
-            irregularity=None,
-            contact=scenario.contact,
-            dt=dt,
-            start=scenario.track.start_m,
-            passive_yaw_dampers=cfg.mode == "hybrid",
-            track=scenario.track.model,
-            track_spec=scenario.track.spec,
-        )
-        sim = self.sim
         self.static_wheel_load = sim.tables.static_wheel_load
         self._passive = 1.0 if sim.passive_yaw_dampers else 0.0
 

@@ -300,6 +300,27 @@ class Simulation:
             t.log_ratio, t.nu, t.values, t.slopes, self.tables.mass,
         )  # fmt: skip
 
+    def set_step(self, dt: float) -> None:
+        """Use the integration step ``dt`` (s) from the start of the next run: only before the
+        first step (``steps == 0``), e.g. the step :func:`~vtenv.physics.step_rule.choose_step`
+        finds for this simulation."""
+        if not (isinstance(dt, int | float) and 0.0 < dt <= 1.0e-3):
+            raise ValueError(f"dt = {dt!r} s: expected 0 < dt <= 1e-3 (Zhai's method, ~1e-4)")
+        if self.steps:
+            raise ValueError(f"set_step: {self.steps} steps already taken at dt = {self.dt} s")
+        self.dt = float(dt)
+        self._relax[CL.RELAX_DT] = self.dt
+
+    def choose_step(self, record_rate_hz: float | None = None):
+        """The step rule's choice for this simulation (:mod:`vtenv.physics.step_rule`), set as
+        its step; returns the :class:`~vtenv.physics.step_rule.StepChoice`."""
+        from vtenv.physics.step_rule import choose_step
+
+        choice = choose_step(self, record_rate_hz)
+        self.set_step(choice.dt_s)
+        self.step_choice = choice
+        return choice
+
     def set_speed(self, speed: float) -> None:
         """Change the forward speed (m/s) from now on (the static equilibrium is unchanged)."""
         if not (isinstance(speed, int | float) and math.isfinite(speed) and speed > 0.0):

@@ -364,9 +364,9 @@ def integrate_batch(
     ``relax``, ``passive_dampers`` and the track models are shared, since every vehicle runs
     the same car on the same track; ``work`` and ``flex_work`` are scratch, written by every
     step (one set per concurrent call: the GIL is released, so
-    :class:`~vtenv.physics.batch.SimulationBatch` runs blocks of cars on threads). Vehicle ``b`` gets exactly the
-    operations a single :func:`integrate` call would apply to it, so its results are
-    bit-identical. ``status[b]`` is STATUS_OK or STATUS_DIVERGED (``info[b]`` as in
+    :class:`~vtenv.physics.batch.SimulationBatch` runs blocks of cars on threads). Vehicle
+    ``b`` gets exactly the operations a single :func:`integrate` call would apply to it, so its
+    results are bit-identical. ``status[b]`` is STATUS_OK or STATUS_DIVERGED (``info[b]`` as in
     :func:`integrate`); a vehicle that diverges stops there, the others run on.
     """
     (bodies, elements, damper_velocities, damper_forces, design_s0, design_ds, design, wheel,
