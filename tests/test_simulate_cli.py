@@ -129,6 +129,8 @@ def test_run_record_timeseries_and_resolved_scenario(run):
     assert record["seeds"] == {"irregularity": 1}
     assert {"hostname", "platform", "python", "numpy", "numba"} <= set(record["machine"])
     assert record["created_utc"].endswith("Z")
+    assert record["step"] == {"dt_s": 1e-4, "governing": "given", "rule": "dt_s given",
+                              "bounds": {}}  # fmt: skip
     resolved = yaml.safe_load((out / "scenario_resolved.yaml").read_text())
     assert resolved["duration_s"] == DURATION and resolved["speed_kmh"] == 160
     assert resolved["irregularity"]["seed"] == 1 and resolved["dt_s"] == 1e-4

@@ -102,6 +102,25 @@ def test_scenario_auto_step_and_its_errors():
         build(dataclasses.replace(scenario, dt_s="auto", record_rate_hz=3000.0, duration_s=0.1))
 
 
+def test_env_auto_step():
+    """dt_s: auto in the env: the rule's step at the speed range's low end, whole physics steps
+    per 1 kHz actuator update; on the default flexible track the 1e-4 s reference."""
+    import gymnasium as gym
+
+    import vtenv  # noqa: F401  (registers the ids)
+
+    env = gym.make("vtenv/YawDamper-v0", track="rigid", dt_s="auto", speed_range_kmh=(200, 400))
+    u = env.unwrapped
+    assert u.dt == u.sim.dt == u.sim.step_choice.dt_s in SR.CANDIDATE_STEPS_S
+    assert u.dt > REFERENCE_DT and u.physics_per_update * u.dt == pytest.approx(1.0e-3)
+    assert u.sim.speed == pytest.approx(400 / 3.6)
+    env.reset(seed=0)
+    env.step(np.zeros(env.action_space.shape, np.float32))
+    flexible = gym.make("vtenv/YawDamper-v0", dt_s="auto").unwrapped
+    assert flexible.dt == REFERENCE_DT
+    assert flexible.sim.step_choice.governing == "stability (flexible track top mode)"
+
+
 def _run(path: str, track: str, dt, duration: float | None = None):
     scenario = load_scenario(SCENARIOS / path)
     changes = {"dt_s": dt, "track": dataclasses.replace(scenario.track, model=track)}
