@@ -3,7 +3,10 @@
 Every physics kernel is a plain function on SI floats and arrays decorated with :func:`njit`.
 Caching is on so that a second process does not pay the compile time again; ``NUMBA_DISABLE_JIT=1``
 turns every kernel back into Python (for coverage and debugging) without changing any other code.
-``parallel=True`` is deliberately never used: kernels may run inside vector-env worker processes.
+``parallel=True`` is deliberately never used: kernels may run inside vector-env worker processes
+that Ray or multiprocessing fork (numba's OpenMP layer is not fork-safe, its workqueue layer not
+thread-safe). A batch uses all cores through plain threads instead: its kernels are jitted with
+``nogil=True`` and :class:`~vtenv.physics.batch.SimulationBatch` runs blocks of cars on them.
 
 numba invalidates a cached kernel only when *its own* source file changes, not when a function it
 calls (and inlines) from another module does, so an edited contact kernel would silently keep

@@ -12,6 +12,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from vtenv._jit import njit
+from vtenv.config.loader import read_yaml
 from vtenv.physics.contact import layout as CL
 from vtenv.physics.track import flexible as F
 
@@ -64,7 +65,7 @@ def test_default_config_values_and_strict_loader(params, tmp_path):
     assert params.rail.mass == 60.64 and params.fastener.kv == 6.0e7
     assert params.ballast.shear_stiffness == 7.84e7 and params.subgrade.damping == 3.1e4
     assert params.segment.modes == (90, 60, 120) and params.n_sleepers == 59
-    data = F.read_yaml(F.CONFIG_DIR / "chn60_ballasted.yaml")
+    data = read_yaml(F.CONFIG_DIR / "chn60_ballasted.yaml")
     bad = dict(data, ballast=dict(data["ballast"], shaer_stiffness=1.0))
     with pytest.raises(ValueError, match="ballast.shaer_stiffness"):
         F.track_from_dict(bad)
