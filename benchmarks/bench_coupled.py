@@ -25,6 +25,7 @@ for both trees. Compile time stays out of the timings (a warm-up call, a numba c
 
     python benchmarks/bench_coupled.py [--seconds S] [--repeats N] [--rounds R] [--all-cases]
         [--baseline COMMIT] [--baseline-tree PATH] [--no-baseline]
+    python benchmarks/bench_coupled.py --parts     # each part's cost per step, this tree
 """
 
 from __future__ import annotations
@@ -154,6 +155,59 @@ def measure_env(cars, track, dt, steps, warm):
             "steps_per_second": n / wall, "threads": threads}  # fmt: skip
 
 
+def parts(steps: int = 10000) -> dict:
+    """Cost per step (us) of each part, in this process: the whole step on each track, and the
+    flexible track's kernels alone on the state the run left (rail motion under the wheels,
+    accelerations, Zhai's update of the track state)."""
+    from vtenv._jit import njit
+    from vtenv.physics.track import flexible as FT
+
+    @njit
+    def loop_motion(n, q, qd, wheel_x, motion, model, work):
+        for _ in range(n):
+            FT.rail_motion_at_wheels(q, qd, wheel_x, motion, model, work)
+
+    @njit
+    def loop_derivatives(n, q, qd, loads, wheel_x, acc, model, work):
+        for _ in range(n):
+            FT.track_derivatives(q, qd, loads, wheel_x, acc, model, work)
+
+    @njit
+    def loop_update(n, q, qd, acc, acc_prev):
+        for _ in range(n):
+            FT.zhai_step(DT, False, q, qd, acc, acc_prev)
+
+    out = {}
+    name, speed, spectrum = CASES[0]
+    for track in TRACKS:
+        sim = simulation(name, speed, spectrum, track, 3.0)
+        sim.advance(10)
+        sim.reset()
+        sim.run(WARM_S)
+        started = time.perf_counter()
+        sim.advance(steps)
+        out[f"step, {track} track"] = (time.perf_counter() - started) / steps * 1e6
+        if track != "flexible":
+            continue
+        fl = sim._flexible
+        q, qd = sim.track_q.copy(), sim.track_qd.copy()
+        acc, zero = np.zeros_like(q), np.zeros_like(q)
+        loads, wheel_x = sim.rail_loads.copy(), sim._wheel_x.copy()
+        motion = np.zeros_like(sim.rail_motion)
+        calls = {
+            "rail_motion_at_wheels": (loop_motion, (q, qd, wheel_x, motion, fl.model, fl.work)),
+            "track_derivatives": (loop_derivatives, (q, qd, loads, wheel_x, acc, fl.model,
+                                                     fl.work)),
+            "zhai_step of the track": (loop_update, (q.copy(), qd.copy(), zero, zero.copy())),
+        }  # fmt: skip
+        for label, (kernel, arrays) in calls.items():
+            kernel(10, *arrays)
+            started = time.perf_counter()
+            kernel(steps, *arrays)
+            out[f"flexible: {label}"] = (time.perf_counter() - started) / steps * 1e6
+    return out
+
+
 def _worker(args) -> int:
     if args.worker == "sim":
         name, speed, spectrum = CASES[args.case]
@@ -198,6 +252,7 @@ def main() -> int:
     parser.add_argument("--baseline", default=BASELINE)
     parser.add_argument("--baseline-tree", default=None, help="a checkout of --baseline")
     parser.add_argument("--no-baseline", action="store_true")
+    parser.add_argument("--parts", action="store_true", help="only each part's cost per step")
     parser.add_argument("--env-steps", type=int, default=150, help="timed env steps per case")
     parser.add_argument("--env-warm", type=int, default=20)
     parser.add_argument("--worker", choices=("sim", "env"), help=argparse.SUPPRESS)
@@ -208,6 +263,10 @@ def main() -> int:
     args = parser.parse_args()
     if args.worker:
         return _worker(args)
+    if args.parts:
+        for label, us in parts().items():
+            print(f"  {label}: {us:.1f} us/step")
+        return 0
     load_before = os.getloadavg()
     trees = {"this": (ROOT, Path(tempfile.mkdtemp(prefix="vtenv-bench-this-")))}
     if not args.no_baseline:
