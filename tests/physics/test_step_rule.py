@@ -4,6 +4,7 @@ accuracy of the steps it chooses against the 1e-4 s explicit reference (within 2
 from __future__ import annotations
 
 import dataclasses
+import fnmatch
 import json
 from pathlib import Path
 
@@ -61,15 +62,17 @@ def car():
         ("rigid", 160.0, 2.0e-4, "oscillation (wheelset on its contacts, 6 mm lateral)"),
         ("lumped", 160.0, 1.0e-4, "oscillation (wheel-on-rail mode)"),
         ("flexible", 160.0, 1.0e-4, "stability (flexible track top mode)"),
-        ("rigid", 20.0, 1.0e-4, "damping rate (wheelset1.spin)"),  # creep damping ~ 1 / V
+        ("rigid", 20.0, 1.0e-4, "damping rate (wheelset*.spin)"),  # creep damping ~ 1 / V
     ],
 )
 def test_the_rule_chooses_from_the_models_frequencies(car, track, speed_kmh, dt, governing):
     sim = Simulation(car, speed_kmh / 3.6, track=track)
     choice = sim.choose_step(500.0)
-    assert (choice.dt_s, choice.governing) == (dt, governing)
+    # the four wheelsets tie (equal to the last bits, which differ between CPUs): any of them
+    assert choice.dt_s == dt and fnmatch.fnmatch(choice.governing, governing), choice.governing
     assert sim.dt == dt and sim._relax[0] == dt
-    hertz = choice.bounds["oscillation (wheelset1.vertical)"]
+    (hertz,) = (v for k, v in choice.bounds.items()
+                if fnmatch.fnmatch(k, "oscillation (wheelset?.vertical)"))  # fmt: skip
     # the wheelset's bounce on its two linearised Hertz contacts: 182 Hz (issue 16), stiffer
     # off centre where the tread's contact moves outwards (198 Hz at 6 mm)
     assert hertz[0] == pytest.approx(182.4, abs=1.0) and hertz[1] == "Hz"
@@ -81,7 +84,7 @@ def test_the_rule_chooses_from_the_models_frequencies(car, track, speed_kmh, dt,
         top = choice.bounds["stability (flexible track top mode)"][0]
         assert top == pytest.approx(1450.0, rel=0.02)
     record = json.loads(json.dumps(choice.to_dict()))
-    assert record["dt_s"] == dt and record["governing"] == governing
+    assert record["dt_s"] == dt and record["governing"] == choice.governing
     assert all(b["max_dt_s"] > 0 for b in record["bounds"].values())
 
 
