@@ -111,7 +111,8 @@ def check_config(config=None, **kwargs) -> EnvConfig:
 
     cfg = EnvConfig.from_mapping(config, **kwargs)
     scenario = cfg.resolve_scenario()
-    _rates(cfg, scenario.dt_s)
+    if scenario.dt_s != "auto":  # the step rule picks a step dividing the actuator update
+        _rates(cfg, scenario.dt_s)
     if isinstance(cfg.observation_noise, dict):
         channels = _full_state_channels(cfg.force_limit_n) if cfg.full_state else SENSOR_CHANNELS
         names = [c.name for c in channels]
@@ -144,12 +145,6 @@ class YawDamperEnv(gym.Env):
         self.scenario = scenario
         vehicle = scenario.vehicle_params()
         self.vehicle = vehicle
-        dt = scenario.dt_s
-        per_control, updates = _rates(cfg, dt)
-        self.dt = dt
-        self.control_dt = 1.0 / cfg.control_rate_hz
-        self.updates_per_step = updates
-        self.physics_per_update = per_control // self.updates_per_step
         self.episode_length_s = scenario.duration_s
         self.episode_steps = max(1, int(round(scenario.duration_s * cfg.control_rate_hz)))
         if cfg.speed_range_kmh is not None:
@@ -165,13 +160,25 @@ class YawDamperEnv(gym.Env):
             design=scenario.track.design_geometry(),
             irregularity=None,
             contact=scenario.contact,
-            dt=dt,
+            dt=1.0e-4 if scenario.dt_s == "auto" else scenario.dt_s,
             start=scenario.track.start_m,
             passive_yaw_dampers=cfg.mode == "hybrid",
             track=scenario.track.model,
             track_spec=scenario.track.spec,
         )
         sim = self.sim
+        if scenario.dt_s == "auto":
+            # the rule at the lowest speed of the range (creep damping grows as 1 / V), with a
+            # step dividing the actuator update
+            sim.set_speed(self.speed_range[0])
+            sim.choose_step(cfg.actuator_update_hz)
+            sim.set_speed(self.speed_range[1])
+        dt = sim.dt
+        per_control, updates = _rates(cfg, dt)
+        self.dt = dt
+        self.control_dt = 1.0 / cfg.control_rate_hz
+        self.updates_per_step = updates
+        self.physics_per_update = per_control // self.updates_per_step
         self.static_wheel_load = sim.tables.static_wheel_load
         self._passive = 1.0 if sim.passive_yaw_dampers else 0.0
 
