@@ -19,8 +19,7 @@ MAX_LINES = 600
 #: test below, so the list stays true.
 LONG_MODULES = {
     "vtenv/physics/contact/geometry.py": "jitted contact-geometry kernels (22 njit functions)",
-    "vtenv/physics/track/flexible.py": "jitted track kernels; issue 16 splits the rest",
-    "vtenv/physics/simulator.py": "the time loop's facade; issue 16 (speed) works on it",
+    "vtenv/physics/track/flexible_kernels.py": "the flexible track's jitted kernels",
     "vtenv/analysis/sweep.py": "issue 18 (env-key studies) works on it",
     "vtenv/physics/track/irregularity.py": "spectra, generation and the jitted sampler; not split",
     "vtenv/metrics/running_safety.py": "EN 14363 processing and its jitted sliding means",

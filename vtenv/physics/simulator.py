@@ -8,7 +8,6 @@ Gymnasium environment is a client of this class; nothing here imports gymnasium.
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from collections.abc import Callable
@@ -19,7 +18,19 @@ import numpy as np
 from vtenv.physics.contact import layout as CL
 from vtenv.physics.contact.kalker import KALKER_TABLE
 from vtenv.physics.contact.model import ContactModel
-from vtenv.physics.contact.pair import WheelRailPair, mount
+from vtenv.physics.contact.pair import WheelRailPair
+
+# The set-up the simulations share (cached tables) and the first-order form of the equations live
+# in their own modules; their names stay importable from here.
+from vtenv.physics.setup import (  # noqa: E402, F401
+    _design_table,
+    _placeholder_tracks,
+    check_segment_covers,
+    design_arrays,
+    flexible_track,
+    lumped_track,
+    mounted_pair,
+)
 from vtenv.physics.solver import (
     DERAILMENT_LATERAL,
     INFO_KIND,
@@ -93,82 +104,6 @@ class Results:
     @property
     def sample_rate(self) -> float:
         return 1.0 / float(self.t[1] - self.t[0]) if self.t.size > 1 else math.nan
-
-
-@functools.lru_cache(maxsize=128)
-def mounted_pair(wheel: str, rail: str, inclination: str, gauge: float, back_to_back: float,
-                 nominal_radius: float) -> WheelRailPair:  # fmt: skip
-    """:func:`~vtenv.physics.contact.pair.mount`, cached: a pair is immutable and costs ~0.3 s."""
-    return mount(wheel, rail, inclination, gauge=gauge, back_to_back=back_to_back,
-                 nominal_radius=nominal_radius)  # fmt: skip
-
-
-def _design_table(design: DesignArrays) -> np.ndarray:
-    """The kernel's design rows (TRACK_*): curvature, cant, their rates, H and G = int H ds."""
-    table = np.zeros((M.TRACK_COLUMNS, design.curvature.size))
-    table[M.TRACK_CURVATURE] = design.curvature
-    table[M.TRACK_CANT] = design.cant_angle
-    table[M.TRACK_CURVATURE_RATE] = design.dcurvature
-    table[M.TRACK_CANT_RATE] = design.dcant_angle
-    heading = np.asarray(design.heading, dtype=float)
-    table[M.TRACK_HEADING] = heading
-    steps = 0.5 * (heading[1:] + heading[:-1]) * np.diff(np.asarray(design.s, dtype=float))
-    table[M.TRACK_OFFSET, 1:] = np.cumsum(steps)
-    return table
-
-
-@functools.lru_cache(maxsize=4)
-def flexible_track(
-    spec: str = "chn60_ballasted", segment_length: float | None = None
-) -> FT.FlexibleTrack:
-    """The flexible track's kernel arrays (cached; each simulation has its own state), on the
-    spec's segment or on one of ``segment_length`` m with the same modes per metre."""
-    params = FT.load_track(spec)
-    if segment_length is not None:
-        params = params.on_segment(segment_length)
-    return FT.FlexibleTrack(params)
-
-
-def check_segment_covers(track: FT.FlexibleTrack, geometry, field: str) -> None:
-    """Raise ValueError (naming ``field``) if the flexible segment is too short for a vehicle
-    of this ``geometry`` (half_bogie_distance, half_wheelbase): it must keep
-    ``FT.SEGMENT_MARGIN_M`` of track beyond the outer wheels while it follows the vehicle."""
-    half_span = float(geometry.half_bogie_distance + geometry.half_wheelbase)
-    need = FT.shortest_segment(half_span, track.spacing)
-    if track.length < need - 1e-9:
-        raise ValueError(
-            f"{field} = {track.length:g} m: expected at least {need:g} m for this vehicle "
-            f"(outer wheels {2 * half_span:g} m apart, {FT.SEGMENT_MARGIN_M:g} m of track "
-            f"beyond them, the segment centre up to {track.spacing:g} m off the vehicle's)"
-        )
-
-
-@functools.lru_cache(maxsize=4)
-def lumped_track(spec: str = "chn60_ballasted") -> LT.LumpedTrack:
-    """The lumped track equivalent to the flexible one (cached)."""
-    return LT.LumpedTrack(LT.lumped_from_flexible(FT.load_track(spec)))
-
-
-@functools.lru_cache(maxsize=1)
-def _placeholder_tracks():
-    """Tiny flexible and lumped tracks: their arrays type the kernel when a track is unused."""
-    params = FT.load_track().with_segment(2.4, (1, 1, 1))
-    eye = np.stack([np.eye(3), np.eye(3)])
-    return FT.FlexibleTrack(params), LT.LumpedTrack(LT.LumpedTrackParams(eye, eye, eye, "-"))
-
-
-def design_arrays(design: TrackDesign | DesignArrays | None) -> DesignArrays:
-    """The design as kernel arrays; None is tangent track (a zero-curvature design of any
-    length)."""
-    if design is None:
-        return DesignArrays(s0=-1.0e6, step=2.0e6, s=np.array([-1.0e6, 1.0e6]),
-                            curvature=np.zeros(2), cant_angle=np.zeros(2),
-                            dcurvature=np.zeros(2), dcant_angle=np.zeros(2),
-                            superelevation=np.zeros(2), heading=np.zeros(2),
-                            x=np.array([-1.0e6, 1.0e6]), y=np.zeros(2))  # fmt: skip
-    if isinstance(design, TrackDesign):
-        return design.to_arrays()
-    return design
 
 
 class Simulation:
@@ -649,72 +584,10 @@ class Simulation:
                        wall_s=wall, static_wheel_load=self.tables.static_wheel_load)  # fmt: skip
 
 
-def first_order_rhs(sim: Simulation, caller: str = "first_order_rhs"):
-    """The simulation's equations as a first-order system y' = f(t, y), y = (q, qd, yaw-damper
-    strokes), with the rigid track and steady creep; returns (f, y0 at the current state).
-
-    The same vehicle_forces kernel as the integrator (Python per evaluation: for cross-checks
-    and linearisation, not for running). Raises ValueError naming ``caller`` for what it cannot
-    express smoothly: a flexible or lumped track, friction elements, creep relaxation.
-    """
-    from vtenv.physics.vehicle.model import vehicle_forces
-
-    if sim.track != "rigid":
-        raise ValueError(f"{caller}: rigid track only (this simulation has {sim.track!r})")
-    if sim.tables.n_internal != V.N_YAW_DAMPERS:
-        raise ValueError(
-            f"{caller}: no friction elements (this car has body_support: its Coulomb "
-            "friction's return mapping is not a smooth right-hand side)"
-        )
-    if sim.contact.relaxation:
-        raise ValueError(
-            f"{caller}: steady creep only (the simulation's contact has relaxation=True; "
-            "use ContactModel(relaxation=False))"
-        )
-    (bodies, elements, dv, dfv, d_s0, d_ds, design, i_s0, i_ds, irr, wheel, wheel_meta, rail,
-     rail_meta, cp, klr, knu, kval, ksl, mass) = sim._model  # fmt: skip
-    rail_motion = np.zeros((V.N_WHEELS, CL.RS_STATE_SIZE))
-    rail_loads = np.zeros((V.N_WHEELS, FT.RAIL_LOAD_SIZE))
-    creep_state = np.zeros((V.N_WHEELS, CL.MAX_PATCHES, CL.CREEP_STATE_SIZE))
-    n, nd = V.N_DOF, V.N_YAW_DAMPERS
-    force = np.zeros(n)
-    rate = np.zeros(nd)
-    dforce = np.zeros(nd)
-    wheel_out = np.zeros((V.N_WHEELS, M.WO_COLUMNS))
-    passive = 1.0 if sim.passive_yaw_dampers else 0.0
-    time0, position0, speed = sim.time, sim.position, sim.speed
-    active = sim.active_force.copy()
-
-    def rhs(t, y):
-        q, qd, damper = y[:n], y[n : 2 * n], y[2 * n :].copy()
-        s = position0 + speed * (t - time0)
-        vehicle_forces(q, qd, damper, active, passive, s, speed, bodies, elements,
-                       dv, dfv, d_s0, d_ds, design, i_s0, i_ds, irr, wheel, wheel_meta, rail,
-                       rail_meta, cp, klr, knu, kval, ksl, rail_motion, force, rate, dforce,
-                       wheel_out, rail_loads, creep_state, sim._steady, *sim._work)  # fmt: skip
-        return np.concatenate([qd, force / mass, rate])
-
-    return rhs, np.concatenate([sim.q, sim.qd, sim.damper_state])
-
-
-def reference_run(sim: Simulation, duration: float, rtol: float = 1e-9, atol: float = 1e-12):
-    """Integrate the same equations with scipy's DOP853 from the simulation's current state.
-
-    A cross-check of Zhai's method for tests (slow: Python per evaluation). Returns
-    (q, qd) at ``sim.time + duration``; ``sim`` is left unchanged.
-    """
-    from scipy.integrate import solve_ivp
-
-    rhs, y0 = first_order_rhs(sim, "reference_run")
-    n = V.N_DOF
-    out = solve_ivp(rhs, (sim.time, sim.time + duration), y0, method="DOP853", rtol=rtol,
-                    atol=atol)  # fmt: skip
-    if not out.success:
-        raise RuntimeError(f"reference integration failed: {out.message}")
-    return out.y[:n, -1], out.y[n : 2 * n, -1]
-
-
 def _empty_records(n: int):
     return (np.zeros(n), np.zeros(n), np.zeros((n, V.N_DOF)), np.zeros((n, V.N_DOF)),
             np.zeros((n, V.N_DOF)), np.zeros((n, V.N_WHEELS, M.WO_COLUMNS)),
             np.zeros((n, V.N_YAW_DAMPERS)))  # fmt: skip
+
+
+from vtenv.physics.first_order import first_order_rhs, reference_run  # noqa: E402, F401
