@@ -21,7 +21,6 @@ LONG_MODULES = {
     "vtenv/physics/contact/geometry.py": "jitted contact-geometry kernels (22 njit functions)",
     "vtenv/physics/track/flexible_kernels.py": "the flexible track's jitted kernels",
     "vtenv/analysis/sweep.py": "issue 18 (env-key studies) works on it",
-    "vtenv/physics/track/irregularity.py": "spectra, generation and the jitted sampler; not split",
     "vtenv/metrics/running_safety.py": "EN 14363 processing and its jitted sliding means",
 }
 
