@@ -20,7 +20,6 @@ MAX_LINES = 600
 LONG_MODULES = {
     "vtenv/physics/contact/geometry.py": "jitted contact-geometry kernels (22 njit functions)",
     "vtenv/physics/track/flexible_kernels.py": "the flexible track's jitted kernels",
-    "vtenv/analysis/sweep.py": "issue 18 (env-key studies) works on it",
     "vtenv/metrics/running_safety.py": "EN 14363 processing and its jitted sliding means",
 }
 

@@ -61,7 +61,7 @@ _MOVED = {
 def __getattr__(name: str):
     if name in _MOVED:
         return getattr(importlib.import_module(_MOVED[name]), name)
-    if name == "_json_bytes":  # vtenv.analysis.sweep's name for it
+    if name == "_json_bytes":  # vtenv.analysis.sweep_runs's name for it
         return importlib.import_module("vtenv.analysis.records").json_bytes
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
