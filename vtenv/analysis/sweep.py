@@ -71,7 +71,7 @@ in ``runs/<run_id>/error.txt``) is retried.
 The modules: :mod:`vtenv.analysis.sweep_spec` reads SWEEP.yaml (:func:`load_sweep`),
 :mod:`vtenv.analysis.sweep_expand` makes and checks its runs (:func:`expand`),
 :mod:`vtenv.analysis.sweep_runs` executes one (:func:`execute_run`), and this module keeps the
-table and the driver (:func:`run_sweep`, :func:`sweep_command`) and re-exports every name.
+table and the driver (:func:`run_sweep`, :func:`sweep_command`) and re-exports every public name.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 the file, the key and what was expected), and the plain types of a study and of its runs.
 
 The schema is in :mod:`vtenv.analysis.sweep`'s docstring; :func:`vtenv.analysis.sweep_expand.expand`
-checks every run's scenario; :mod:`vtenv.analysis.sweep` re-exports every name.
+checks every run's scenario; :mod:`vtenv.analysis.sweep` re-exports every public name.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ Also the one place the rows of :attr:`~vtenv.physics.track.irregularity.Irregula
 their component names are named, and the unit conventions (:func:`cyclic_from_angular`,
 :data:`MM2`, :data:`CM2`, the band taper :func:`band_weight`). The conventions themselves (frame,
 combinations, the one-sided cyclic PSD) are stated in :mod:`vtenv.physics.track.irregularity`,
-which generates the realisations and re-exports every name defined here.
+which generates the realisations and re-exports every public name defined here.
 """
 
 from __future__ import annotations
