@@ -427,18 +427,22 @@ def experiment_from_mapping(raw: Any, source: str = "<mapping>") -> Experiment:
     return experiment
 
 
-def resolve_experiment_path(spec: str | Path) -> Path:
-    """A YAML path, or a built-in experiment name (``configs/experiments/<name>.yaml``)."""
+def resolve_yaml(spec: str | Path, directory: Path, what: str, error: type[Exception]) -> Path:
+    """A YAML path, or the name of a built-in file ``directory/<name>.yaml``; ``error`` (naming
+    ``what`` and the built-in names) otherwise."""
     path = Path(spec)
     if path.is_file():
         return path
-    builtin = EXPERIMENTS_DIR / f"{spec}.yaml"
+    builtin = directory / f"{spec}.yaml"
     if builtin.is_file():
         return builtin
-    names = sorted(p.stem for p in EXPERIMENTS_DIR.glob("*.yaml"))
-    raise ExperimentError(
-        f"experiment {str(spec)!r}: no such file; expected a YAML path or one of {names}"
-    )
+    names = sorted(p.stem for p in directory.glob("*.yaml"))
+    raise error(f"{what} {str(spec)!r}: no such file; expected a YAML path or one of {names}")
+
+
+def resolve_experiment_path(spec: str | Path) -> Path:
+    """A YAML path, or a built-in experiment name (``configs/experiments/<name>.yaml``)."""
+    return resolve_yaml(spec, EXPERIMENTS_DIR, "experiment", ExperimentError)
 
 
 def load_experiment(spec: str | Path) -> Experiment:

@@ -54,6 +54,7 @@ from agents.experiment import (
     Experiment,
     ExperimentError,
     load_experiment,
+    resolve_yaml,
 )
 from agents.statistics import curve_bands, interval_estimate
 
@@ -217,14 +218,8 @@ def _check_envs(study: Study) -> None:
 
 
 def resolve_study_path(spec: str | Path) -> Path:
-    path = Path(spec)
-    if path.is_file():
-        return path
-    builtin = STUDIES_DIR / f"{spec}.yaml"
-    if builtin.is_file():
-        return builtin
-    names = sorted(p.stem for p in STUDIES_DIR.glob("*.yaml"))
-    raise StudyError(f"study {str(spec)!r}: no such file; expected a YAML path or one of {names}")
+    """A YAML path, or a built-in study name (``configs/studies/<name>.yaml``)."""
+    return resolve_yaml(spec, STUDIES_DIR, "study", StudyError)
 
 
 def load_study(spec: str | Path) -> Study:
