@@ -27,15 +27,16 @@ Layout of the study directory (every piece is skipped when already there, so a s
 stopped goes on where it was; the report is rewritten from what exists):
 
 * ``runs/<experiment>/seed_<s>/``: the ``vtenv train`` run directory, plus ``heldout.json``
-  (pooled and per-episode metrics on the held-out seeds) and ``robustness.json``;
-* ``baselines/heldout.json``, ``baselines/robustness.json``;
+  (pooled and per-episode metrics on the held-out seeds) and ``robustness_<condition>.json``;
+* ``baselines/heldout.json``, ``baselines/robustness_<condition>.json``;
 * ``study.json``, ``study.md``: the estimates; ``learning_curves.png``.
 
 Statistics: an agent's score for a metric is its run's pooled value over the held-out episodes
-(what ``vtenv evaluate`` reports); the estimate is the IQM over training seeds and its interval
-resamples the seeds. A baseline has no training seed: its estimate is the mean over the held-out
-episodes (each episode's own value) and its interval resamples the episodes. Non-overlapping
-intervals are the comparison the issue asks for; the report says which pairs overlap.
+(what ``vtenv evaluate`` reports; ``safety_stops`` as a share of the episodes); the estimate is
+the IQM over training seeds and its interval resamples the seeds. A baseline has no training
+seed: its estimate is the mean over the held-out episodes (each episode's own value) and its
+interval resamples the episodes. Non-overlapping intervals are the comparison the issue asks
+for; the report says which pairs overlap.
 """
 
 from __future__ import annotations
@@ -69,6 +70,10 @@ DEFAULT_METRICS = ("lateral_force_rms_kN", "frame_accel_rms_ms2", "safety_stops"
                    "hunting_share", "derailment_quotient_2m_max")  # fmt: skip
 #: Metrics where a larger value is better (the others: smaller is better).
 HIGHER_IS_BETTER = ()
+#: Counts over a run's episodes: reported as a share of the episodes, for agents (the pooled
+#: count over the held-out episodes, divided by their number) and baselines (the mean of each
+#: episode's 0 or 1) alike.
+COUNT_METRICS = ("safety_stops",)
 #: Learning-curve keys of evaluations.json plotted with their bands.
 CURVE_KEYS = ("mean_return", "lateral_force_rms_kN")
 
@@ -357,10 +362,13 @@ def _estimates(study: Study, out: Path, label: str) -> dict:
             if not path.is_file():
                 continue
             runs += 1
-            pooled = json.loads(path.read_text())["controllers"]["agent"]["pooled"]
+            data = json.loads(path.read_text())
+            pooled = data["controllers"]["agent"]["pooled"]
             for m in study.metrics:
                 value = _metric(pooled, m)
                 if value is not None:
+                    if m in COUNT_METRICS:
+                        value /= len(data["seeds"])
                     scores[m].append(value)
         if runs:
             result[study.experiment_name(experiment)] = {

@@ -59,6 +59,9 @@ def test_a_tiny_study_trains_evaluates_reports_and_resumes(tiny_experiment, tmp_
         np.mean(per_episode)
     )
     assert report["robustness"]["fast"]["skyhook"]["safety_stops"]["runs"] == 2
+    # a count is a share of the episodes for agents and baselines alike
+    for controller in ("tiny", "passive"):
+        assert 0.0 <= report["heldout"][controller]["safety_stops"]["value"] <= 1.0
     assert {r["baseline"] for r in report["separation"]} == {"passive", "skyhook"}
     assert report["best_agent"] == "tiny"
     assert "## Robustness: fast" in (out / "study.md").read_text()
