@@ -90,3 +90,20 @@ def test_manchester_vehicle_critical_speed_is_between_100_and_300_kmh():
     assert 100.0 < result.critical_speed_kmh < 300.0
     assert result.limit_cycle_amplitude_mm > CS.THRESHOLD_MM
     assert 0.5 < result.limit_cycle_frequency_hz < 15.0
+
+
+def test_a_scenarios_auto_step_gives_the_step_rules_step_and_a_wagon_a_clear_error():
+    from vtenv.analysis.critical_speed import new_simulation
+    from vtenv.config.loader import read_yaml
+    from vtenv.config.scenario import VEHICLE_DIR
+    from vtenv.physics.freight.params import wagon_from_dict
+    from vtenv.physics.step_rule import choose_step
+    from vtenv.physics.vehicle.params import vehicle_from_dict
+
+    car = vehicle_from_dict(read_yaml(VEHICLE_DIR / "high_speed_car.yaml"))
+    sim = new_simulation(car, 300 / 3.6, dt="auto")
+    assert sim.dt == choose_step(new_simulation(car, 300 / 3.6), 500.0).dt_s
+    assert sim.step_choice.governing != "given"
+    wagon = wagon_from_dict(read_yaml(VEHICLE_DIR / "c62_loaded.yaml"))
+    with pytest.raises(ValueError, match="dt_s = 'auto': the step rule covers the passenger"):
+        new_simulation(wagon, 60 / 3.6, dt="auto")

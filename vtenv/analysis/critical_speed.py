@@ -204,6 +204,26 @@ def simulation_class(vehicle):
     return Simulation
 
 
+def new_simulation(vehicle, speed: float, *, contact=None, dt=1.0e-4, **options):
+    """The vehicle's simulator at ``speed`` (m/s) and step ``dt`` (s), or, with ``dt = "auto"``
+    (a scenario's ``dt_s: auto``), at the step rule's step for this car and speed
+    (:mod:`vtenv.physics.step_rule`; passenger cars only, as in a scenario)."""
+    from vtenv.config.scenario import AUTO_STEP
+    from vtenv.physics.freight.params import FreightWagon
+
+    auto = dt == AUTO_STEP
+    if auto and isinstance(vehicle, FreightWagon):
+        raise ValueError(
+            f"dt_s = {AUTO_STEP!r}: the step rule covers the passenger cars' model; give dt_s "
+            "(about 1e-4 s) for a freight wagon"
+        )
+    sim = simulation_class(vehicle)(vehicle, speed, contact=contact, dt=1.0e-4 if auto else dt,
+                                    **options)  # fmt: skip
+    if auto:
+        sim.choose_step(RECORD_RATE_HZ)
+    return sim
+
+
 def hunting_trial(
     vehicle,
     speed_kmh: float,
@@ -222,14 +242,8 @@ def hunting_trial(
     from vtenv.physics.simulator import SimulationDiverged
 
     started = time.perf_counter()
-    sim = simulation_class(vehicle)(
-        vehicle,
-        speed_kmh / 3.6,
-        contact=contact,
-        dt=dt,
-        passive_yaw_dampers=yaw_dampers,
-        pair=pair,
-    )
+    sim = new_simulation(vehicle, speed_kmh / 3.6, contact=contact, dt=dt,
+                         passive_yaw_dampers=yaw_dampers, pair=pair)  # fmt: skip
     for w in V.WHEELSETS:
         sim.perturb(w, V.LATERAL, perturbation_mm * 1e-3)
     try:
@@ -287,8 +301,7 @@ def critical_speed(
     if not (math.isfinite(perturbation_mm) and 0.0 < perturbation_mm <= 20.0):
         raise ValueError(f"perturbation_mm = {perturbation_mm!r}: expected 0 < mm <= 20")
     started = time.perf_counter()
-    simulation = simulation_class(vehicle)
-    pair = simulation(vehicle, low_kmh / 3.6, contact=contact, dt=dt).pair  # mounted once
+    pair = new_simulation(vehicle, low_kmh / 3.6, contact=contact, dt=dt).pair  # mounted once
 
     def evaluate(speed: float) -> Trial:
         trial = hunting_trial(

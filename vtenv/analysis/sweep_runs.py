@@ -67,9 +67,7 @@ def _run_critical_speed(scenario, out: Path, task: dict) -> dict:
     options = dict(task["options"])
     kwargs = {k: options[k] for k in options if k != "yaw_dampers"}
     low = kwargs.get("low_kmh", CS.LOW_KMH)
-    sim = CS.simulation_class(vehicle)(
-        vehicle, low / 3.6, contact=scenario.contact, dt=scenario.dt_s
-    )
+    sim = CS.new_simulation(vehicle, low / 3.6, contact=scenario.contact, dt=scenario.dt_s)
     result = CS.critical_speed(
         vehicle,
         contact=scenario.contact,
