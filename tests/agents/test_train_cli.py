@@ -12,8 +12,7 @@ import yaml
 
 import vtenv
 
-#: The installed console script (what users run); ``python -m vtenv.cli`` would load the CLI
-#: module twice (as __main__ and as vtenv.cli) and so is not the same program.
+#: The installed console script: what users run (``python -m vtenv`` runs the same main).
 VTENV = [str(Path(sys.executable).parent / "vtenv")]
 
 
