@@ -89,13 +89,17 @@ DESIGN_SPEED_STEP_KMH = 5.0
 #: Central-difference step of the active force for B (N); f is linear in it.
 FORCE_STEP_N = 100.0
 
-MEASUREMENTS = (
+#: The env's sensor channels the observer reads as they are.
+DIRECT_CHANNELS = (
     "frame1_lateral_acc",
     "frame2_lateral_acc",
     "frame1_yaw_rate",
     "frame2_yaw_rate",
     "carbody_lateral_acc_front",
     "carbody_lateral_acc_rear",
+)
+MEASUREMENTS = (
+    *DIRECT_CHANNELS,
     "bogie1_stroke_difference",
     "bogie2_stroke_difference",
     "bogie1_stroke_rate_difference",
@@ -159,17 +163,12 @@ def lateral_model(
 ) -> LateralModel:
     """Linearise the car at ``speed_kmh`` (tangent perfect rigid track, steady creep) and build
     the lateral block with the actuator lag and the sensors (module docstring, 1-2, 5)."""
-    from vtenv.analysis.linear_stability import jacobian
+    from vtenv.analysis.linear_stability import jacobian, steady_creep_simulation
     from vtenv.env.sensors import SensorModel
-    from vtenv.physics.contact.model import ContactModel
-    from vtenv.physics.simulator import Simulation, first_order_rhs
+    from vtenv.physics.simulator import first_order_rhs
 
-    if contact is None:
-        contact = ContactModel(relaxation=False)
-    elif contact.relaxation:
-        contact = dataclasses.replace(contact, relaxation=False)
-    sim = Simulation(vehicle, speed_kmh / 3.6, contact=contact, pair=pair,
-                     passive_yaw_dampers=passive_yaw_dampers)  # fmt: skip
+    sim = steady_creep_simulation(vehicle, speed_kmh, contact=contact, pair=pair,
+                                  yaw_dampers=passive_yaw_dampers)  # fmt: skip
     rhs, y0 = first_order_rhs(sim, "LQR design")
     full_a = jacobian(rhs, y0)
     full_b = np.zeros((y0.size, V.N_YAW_DAMPERS))
@@ -323,12 +322,7 @@ class LqrController(_Controller):
     bogie from u = -G xhat, designed for the episode's speed on its first step."""
 
     channels = (
-        "frame1_lateral_acc",
-        "frame2_lateral_acc",
-        "frame1_yaw_rate",
-        "frame2_yaw_rate",
-        "carbody_lateral_acc_front",
-        "carbody_lateral_acc_rear",
+        *DIRECT_CHANNELS,
         *(f"damper_stroke_{n}" for n in V.YAW_DAMPER_NAMES),
         *(f"damper_stroke_rate_{n}" for n in V.YAW_DAMPER_NAMES),
         "speed",

@@ -103,21 +103,32 @@ def lateral_modes(a: np.ndarray) -> list[Mode]:
     return sorted(modes, key=lambda m: m.damping_ratio)
 
 
-def speed_point(vehicle, speed_kmh: float, *, contact=None, pair=None,
-                yaw_dampers: bool = True) -> SpeedPoint:  # fmt: skip
-    """The lateral modes of ``vehicle`` (a PassengerCar) at ``speed_kmh`` on tangent perfect
-    rigid track with steady creep."""
+def steady_creep_simulation(vehicle, speed_kmh: float, *, contact=None, pair=None,
+                            yaw_dampers: bool = True):  # fmt: skip
+    """A Simulation of ``vehicle`` (a PassengerCar) at ``speed_kmh`` on tangent perfect rigid
+    track with steady creep (``contact`` without relaxation): what the linearisation needs
+    (:func:`~vtenv.physics.simulator.first_order_rhs`)."""
+    import dataclasses
+
     from vtenv.physics.contact.model import ContactModel
-    from vtenv.physics.simulator import Simulation, first_order_rhs
+    from vtenv.physics.simulator import Simulation
 
     if contact is None:
         contact = ContactModel(relaxation=False)
     elif contact.relaxation:
-        import dataclasses
-
         contact = dataclasses.replace(contact, relaxation=False)
-    sim = Simulation(vehicle, speed_kmh / 3.6, contact=contact, pair=pair,
-                     passive_yaw_dampers=yaw_dampers)  # fmt: skip
+    return Simulation(vehicle, speed_kmh / 3.6, contact=contact, pair=pair,
+                      passive_yaw_dampers=yaw_dampers)  # fmt: skip
+
+
+def speed_point(vehicle, speed_kmh: float, *, contact=None, pair=None,
+                yaw_dampers: bool = True) -> SpeedPoint:  # fmt: skip
+    """The lateral modes of ``vehicle`` (a PassengerCar) at ``speed_kmh`` on tangent perfect
+    rigid track with steady creep."""
+    from vtenv.physics.simulator import first_order_rhs
+
+    sim = steady_creep_simulation(vehicle, speed_kmh, contact=contact, pair=pair,
+                                  yaw_dampers=yaw_dampers)  # fmt: skip
     rhs, y0 = first_order_rhs(sim, "linear stability")
     modes = lateral_modes(jacobian(rhs, y0))
     return SpeedPoint(float(speed_kmh), modes[0] if modes else None, modes)
