@@ -342,10 +342,8 @@ class EnvConfig:
                 continue
             fixed = D.REPLACES[key]
             given = getattr(self, fixed)
-            if fixed == "actuator_bandwidth_hz" and given == 8.0:
-                given = None  # the default value stands for "not given"
-            if fixed == "observation_noise" and given == 0.0:
-                given = None
+            if given == _DEFAULTS[fixed]:
+                given = None  # a fixed key left at its default is not given
             if given is not None:
                 raise ValueError(f"give {key} or {fixed}, not both ({fixed} = {given!r})")
             if key in ("back_to_back_range_m", "conicity_range") and self.wheel_profile:
@@ -423,3 +421,7 @@ class EnvConfig:
             raise ValueError(f"scenario {scenario.name!r} with the environment's options: "
                              f"{error}") from None  # fmt: skip
         return resolved
+
+
+#: Each key's default (what "not given" is for a fixed key a randomisation key replaces).
+_DEFAULTS = {f.name: f.default for f in fields(EnvConfig)}

@@ -58,7 +58,7 @@ from vtenv.physics.simulator import (
     Simulation,
     SimulationDerailed,
     SimulationDiverged,
-    mounted_pair,
+    vehicle_pair,
 )
 from vtenv.physics.solver import STATUS_DIVERGED, control_step
 from vtenv.physics.track import irregularity as IR
@@ -240,8 +240,7 @@ class YawDamperEnv(gym.Env):
             window_m=cfg.safety_window_m,
             filter_hz=cfg.safety_filter_hz,
         )
-        self.safety_limits = limits_for_simulation(sim, **self._safety_overrides)
-        self.safety = SafetyMonitor(self.safety_limits, sample_s, cfg.safety_settle_s)
+        self._set_up_safety()
         self.hunting = HuntingMonitor(1.0 / sample_s, self.updates_per_step, cfg.hunting_window_s)
         n = self.updates_per_step
         self._fy = np.zeros((n, V.N_WHEELS))
@@ -264,6 +263,13 @@ class YawDamperEnv(gym.Env):
         self._last_obs = np.zeros(n_obs, dtype=np.float32)
         self.episode_speed = self.speed_range[1]
 
+    def _set_up_safety(self) -> None:
+        """The running-safety limits of the simulation's car, wheel and friction, and the
+        monitor that judges them."""
+        self.safety_limits = limits_for_simulation(self.sim, **self._safety_overrides)
+        self.safety = SafetyMonitor(self.safety_limits, self._safety_sample_s,
+                                    self.config.safety_settle_s)  # fmt: skip
+
     def _check_wheel_wear_range(self) -> None:
         """Mount both ends of a wheel-wear range now, so that a range the profiles cannot take
         fails before any episode runs (the error names the key)."""
@@ -280,11 +286,8 @@ class YawDamperEnv(gym.Env):
 
     def _mounted_pair(self, back_to_back_m: float | None = None, conicity: float | None = None):
         """The vehicle's wheel-rail pair with a drawn back-to-back and/or cone slope."""
-        v = self.vehicle
-        wheel = v.wheel_profile if conicity is None else f"cone:{conicity:g}"
-        b2b = v.back_to_back if back_to_back_m is None else back_to_back_m
-        return mounted_pair(wheel, v.rail_profile, str(v.rail_inclination), float(v.gauge),
-                            float(b2b), float(v.geometry.wheel_radius))  # fmt: skip
+        wheel = None if conicity is None else f"cone:{conicity:g}"
+        return vehicle_pair(self.vehicle, wheel, back_to_back_m)
 
     def _apply_domain(self, domain: EpisodeDomain) -> None:
         """Set this episode's drawn wheel-rail pair, friction, actuator lag and noise level."""
@@ -297,9 +300,7 @@ class YawDamperEnv(gym.Env):
             contact = dataclasses.replace(sim.contact, friction=domain.friction)
         if pair is not None or contact is not None:
             sim.set_wheel_rail(pair, contact)
-            self.safety_limits = limits_for_simulation(sim, **self._safety_overrides)
-            self.safety = SafetyMonitor(self.safety_limits, self._safety_sample_s,
-                                        self.config.safety_settle_s)  # fmt: skip
+            self._set_up_safety()  # Nadal's limit depends on the wheel and the friction
         if domain.actuator_bandwidth_hz is not None:
             self.actuators.set_bandwidth(domain.actuator_bandwidth_hz)
         if domain.observation_noise is not None:

@@ -23,6 +23,20 @@ def mounted_pair(wheel: str, rail: str, inclination: str, gauge: float, back_to_
                  nominal_radius=nominal_radius)  # fmt: skip
 
 
+def vehicle_pair(vehicle, wheel_profile: str | None = None,
+                 back_to_back: float | None = None) -> WheelRailPair:  # fmt: skip
+    """The :func:`mounted_pair` of ``vehicle``'s wheel and rail, with another wheel profile or
+    back-to-back distance (m) when given (the environment's wheel-wear randomisation)."""
+    return mounted_pair(
+        vehicle.wheel_profile if wheel_profile is None else wheel_profile,
+        vehicle.rail_profile,
+        str(vehicle.rail_inclination),
+        float(vehicle.gauge),
+        float(vehicle.back_to_back if back_to_back is None else back_to_back),
+        float(vehicle.geometry.wheel_radius),
+    )
+
+
 def _design_table(design: DesignArrays) -> np.ndarray:
     """The kernel's design rows (TRACK_*): curvature, cant, their rates, H and G = int H ds."""
     table = np.zeros((M.TRACK_COLUMNS, design.curvature.size))

@@ -30,6 +30,7 @@ from vtenv.physics.setup import (  # noqa: E402, F401
     flexible_track,
     lumped_track,
     mounted_pair,
+    vehicle_pair,
 )
 from vtenv.physics.solver import (
     DERAILMENT_LATERAL,
@@ -186,9 +187,7 @@ class Simulation:
         self.dt = float(dt)
         self.contact = contact or ContactModel()
         r0 = vehicle.geometry.wheel_radius
-        self.pair = pair or mounted_pair(vehicle.wheel_profile, vehicle.rail_profile,
-                                         str(vehicle.rail_inclination), float(vehicle.gauge),
-                                         float(vehicle.back_to_back), float(r0))  # fmt: skip
+        self.pair = pair or vehicle_pair(vehicle)
         self.contact_params = self.contact.params(r0)
 
     def _set_up_coupling(self, wheelset_mass: float) -> None:
