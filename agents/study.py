@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import copy
 import json
+import shutil
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -57,7 +58,7 @@ from agents.experiment import (
     load_experiment,
     resolve_yaml,
 )
-from agents.statistics import curve_bands, interval_estimate
+from agents.statistics import Estimate, curve_bands, interval_estimate
 
 #: Directory of the built-in study files.
 STUDIES_DIR = EXPERIMENTS_DIR.parent / "studies"
@@ -68,8 +69,6 @@ BOOTSTRAP_KEYS = ("confidence", "reps", "seed")
 #: The report's metrics by default: the issue's two, and the safety stops.
 DEFAULT_METRICS = ("lateral_force_rms_kN", "frame_accel_rms_ms2", "safety_stops",
                    "hunting_share", "derailment_quotient_2m_max")  # fmt: skip
-#: Metrics where a larger value is better (the others: smaller is better).
-HIGHER_IS_BETTER = ()
 #: Counts over a run's episodes: reported as a share of the episodes, for agents (the pooled
 #: count over the held-out episodes, divided by their number) and baselines (the mean of each
 #: episode's 0 or 1) alike.
@@ -106,6 +105,10 @@ class Study:
 
     def experiment_name(self, experiment: Experiment) -> str:
         return Path(experiment.source).stem if experiment.source else experiment.algo
+
+    def run_dir(self, out: Path, experiment: Experiment, seed: int) -> Path:
+        """The training run of ``experiment`` from ``seed`` in study directory ``out``."""
+        return out / "runs" / self.experiment_name(experiment) / f"seed_{seed}"
 
     def evaluation_env_kwargs(self, experiment: Experiment | None, condition: dict | None = None):
         """The evaluation env: the experiment's validation env (or, for the baselines, the
@@ -265,6 +268,11 @@ def _evaluate(study: Study, make_controllers, env_kwargs: dict) -> dict:
             "controllers": _episode_metrics(comparison)}  # fmt: skip
 
 
+def result_file(label: str) -> str:
+    """The file of an evaluation: "heldout", or the robustness condition ``label``."""
+    return "heldout.json" if label == "heldout" else f"robustness_{label}.json"
+
+
 def _write_json(path: Path, data) -> None:
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(data, indent=2) + "\n")
@@ -285,23 +293,19 @@ def run_study(study: Study, out: str | Path, command: list[str] | None = None, l
     conditions = {"heldout": None, **study.robustness}
     for experiment in study.experiments:
         for seed in study.seeds:
-            run_dir = out / "runs" / study.experiment_name(experiment) / f"seed_{seed}"
+            run_dir = study.run_dir(out, experiment, seed)
             info_path = run_dir / "run.json"
             finished = info_path.is_file() and (
                 json.loads(info_path.read_text()).get("status") == "finished"
             )
             if not finished:
                 if run_dir.exists():  # an interrupted run starts again from nothing
-                    import shutil
-
                     shutil.rmtree(run_dir)
                 train(experiment.with_overrides(seed=seed), run_dir, command,
                       progress_bar=progress_bar, log=log)  # fmt: skip
             policy_dir = run_dir / "best" if study.policy == "best" else run_dir
             for label, condition in conditions.items():
-                path = run_dir / f"{label}.json" if label == "heldout" else None
-                if label != "heldout":
-                    path = run_dir / f"robustness_{label}.json"
+                path = run_dir / result_file(label)
                 if path.is_file():
                     continue
                 policy = TrainedPolicy(policy_dir)
@@ -311,7 +315,7 @@ def run_study(study: Study, out: str | Path, command: list[str] | None = None, l
     base_dir = out / "baselines"
     base_dir.mkdir(exist_ok=True)
     for label, condition in conditions.items():
-        path = base_dir / ("heldout.json" if label == "heldout" else f"robustness_{label}.json")
+        path = base_dir / result_file(label)
         if path.is_file() or not study.baselines:
             continue
         kwargs = study.evaluation_env_kwargs(None, condition)
@@ -352,13 +356,13 @@ def _metric(values: dict, key: str) -> float | None:
 
 def _estimates(study: Study, out: Path, label: str) -> dict:
     """controller -> metric -> Estimate dict, for the held-out set or a robustness condition."""
-    name = "heldout.json" if label == "heldout" else f"robustness_{label}.json"
+    name = result_file(label)
     result: dict = {}
     for experiment in study.experiments:
         scores: dict[str, list[float]] = {m: [] for m in study.metrics}
         runs = 0
         for seed in study.seeds:
-            path = out / "runs" / study.experiment_name(experiment) / f"seed_{seed}" / name
+            path = study.run_dir(out, experiment, seed) / name
             if not path.is_file():
                 continue
             runs += 1
@@ -402,7 +406,7 @@ def _runs_summary(study: Study, out: Path) -> dict:
     for experiment in study.experiments:
         rows = []
         for seed in study.seeds:
-            path = out / "runs" / study.experiment_name(experiment) / f"seed_{seed}" / "run.json"
+            path = study.run_dir(out, experiment, seed) / "run.json"
             if path.is_file():
                 info = json.loads(path.read_text())
                 rows.append({"seed": seed, "status": info.get("status"),
@@ -418,7 +422,7 @@ def _curves(study: Study, out: Path) -> dict:
         name = study.experiment_name(experiment)
         per_key: dict[str, list] = {k: [] for k in CURVE_KEYS}
         for seed in study.seeds:
-            path = out / "runs" / name / f"seed_{seed}" / "evaluations.json"
+            path = study.run_dir(out, experiment, seed) / "evaluations.json"
             if not path.is_file():
                 continue
             history = json.loads(path.read_text())
@@ -439,7 +443,8 @@ def _curves(study: Study, out: Path) -> dict:
 
 
 def _separations(estimates: dict, metrics, agents, baselines) -> list[dict]:
-    """Each agent against each baseline: whether its interval lies wholly below (better)."""
+    """Each agent against each baseline: whether its interval lies wholly below the baseline's
+    (every metric of the report is better smaller: forces, accelerations, stops, hunting)."""
     rows = []
     for agent in agents:
         for baseline in baselines:
@@ -447,11 +452,9 @@ def _separations(estimates: dict, metrics, agents, baselines) -> list[dict]:
                 a, b = estimates.get(agent, {}).get(m), estimates.get(baseline, {}).get(m)
                 if a is None or b is None:
                     continue
-                better = a["high"] < b["low"] if m not in HIGHER_IS_BETTER else a["low"] > b["high"]
-                overlap = a["low"] <= b["high"] and b["low"] <= a["high"]
                 rows.append({"agent": agent, "baseline": baseline, "metric": m,
-                             "agent_better_without_overlap": bool(better),
-                             "overlap": bool(overlap)})  # fmt: skip
+                             "agent_better_without_overlap": a["high"] < b["low"],
+                             "overlap": Estimate(**a).overlaps(Estimate(**b))})  # fmt: skip
     return rows
 
 
@@ -560,7 +563,8 @@ def plot_learning_curves(report: dict, path: Path) -> Path | None:
         ax.set_ylabel(key)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
-    fig.suptitle(f"{report['name']}: validation IQM and 95 % band over training seeds")
+    confidence = report["statistics"]["confidence"]
+    fig.suptitle(f"{report['name']}: validation IQM and {confidence:.0%} band over training seeds")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
