@@ -208,15 +208,11 @@ def new_simulation(vehicle, speed: float, *, contact=None, dt=1.0e-4, **options)
     """The vehicle's simulator at ``speed`` (m/s) and step ``dt`` (s), or, with ``dt = "auto"``
     (a scenario's ``dt_s: auto``), at the step rule's step for this car and speed
     (:mod:`vtenv.physics.step_rule`; passenger cars only, as in a scenario)."""
-    from vtenv.config.scenario import AUTO_STEP
-    from vtenv.physics.freight.params import FreightWagon
+    from vtenv.config.scenario import AUTO_STEP, check_step_rule_covers
 
     auto = dt == AUTO_STEP
-    if auto and isinstance(vehicle, FreightWagon):
-        raise ValueError(
-            f"dt_s = {AUTO_STEP!r}: the step rule covers the passenger cars' model; give dt_s "
-            "(about 1e-4 s) for a freight wagon"
-        )
+    if auto:
+        check_step_rule_covers(vehicle)
     sim = simulation_class(vehicle)(vehicle, speed, contact=contact, dt=1.0e-4 if auto else dt,
                                     **options)  # fmt: skip
     if auto:

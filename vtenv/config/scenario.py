@@ -345,6 +345,18 @@ def validate(scenario: Scenario) -> None:
 AUTO_STEP = "auto"
 
 
+def check_step_rule_covers(vehicle) -> None:
+    """ValueError unless the step rule (``dt_s: auto``) covers ``vehicle``'s model: the
+    passenger cars', not the freight wagon's."""
+    from vtenv.physics.freight.params import FreightWagon
+
+    if isinstance(vehicle, FreightWagon):
+        raise ValueError(
+            f"dt_s = {AUTO_STEP!r}: the step rule covers the passenger cars' model; give dt_s "
+            "(about 1e-4 s) for a freight wagon"
+        )
+
+
 def build(scenario: Scenario):
     """The :class:`~vtenv.physics.simulator.Simulation` of a scenario, perturbed as asked.
 
@@ -405,12 +417,8 @@ def build(scenario: Scenario):
 
     if scenario.dt_s != AUTO_STEP:
         sim.step_choice = given_step(scenario.dt_s)
-    elif isinstance(vehicle, FreightWagon):
-        raise ValueError(
-            f"dt_s = {AUTO_STEP!r}: the step rule covers the passenger cars' model; give dt_s "
-            "(about 1e-4 s) for a freight wagon"
-        )
     else:
+        check_step_rule_covers(vehicle)
         sim.choose_step(scenario.record_rate_hz)  # at the static equilibrium, before the kick
     for w in V.WHEELSETS:
         sim.perturb(w, V.LATERAL, scenario.initial.wheelset_lateral_mm * 1e-3)
