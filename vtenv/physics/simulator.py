@@ -22,7 +22,8 @@ from vtenv.physics.contact.pair import WheelRailPair
 
 # The set-up the simulations share (cached tables) and the first-order form of the equations live
 # in their own modules; their names stay importable from here.
-from vtenv.physics.setup import (  # noqa: E402, F401
+from vtenv.physics.first_order import first_order_rhs, reference_run  # noqa: F401
+from vtenv.physics.setup import (  # noqa: F401
     _design_table,
     _placeholder_tracks,
     check_segment_covers,
@@ -587,6 +588,3 @@ def _empty_records(n: int):
     return (np.zeros(n), np.zeros(n), np.zeros((n, V.N_DOF)), np.zeros((n, V.N_DOF)),
             np.zeros((n, V.N_DOF)), np.zeros((n, V.N_WHEELS, M.WO_COLUMNS)),
             np.zeros((n, V.N_YAW_DAMPERS)))  # fmt: skip
-
-
-from vtenv.physics.first_order import first_order_rhs, reference_run  # noqa: E402, F401
