@@ -342,9 +342,7 @@ class EnvConfig:
                 continue
             fixed = D.REPLACES[key]
             given = getattr(self, fixed)
-            if given == _DEFAULTS[fixed]:
-                given = None  # a fixed key left at its default is not given
-            if given is not None:
+            if given != _DEFAULTS[fixed]:  # a fixed key left at its default is not given
                 raise ValueError(f"give {key} or {fixed}, not both ({fixed} = {given!r})")
             if key in ("back_to_back_range_m", "conicity_range") and self.wheel_profile:
                 raise ValueError(f"give {key} or wheel_profile, not both")
@@ -374,7 +372,9 @@ class EnvConfig:
         if self.wheel_profile is not None:
             overrides["wheel_profile"] = self.wheel_profile
         if self.conicity is not None:
-            overrides["wheel_profile"] = f"cone:{self.conicity:g}"
+            from vtenv.env.domain import cone_profile
+
+            overrides["wheel_profile"] = cone_profile(self.conicity)
         if self.back_to_back_m is not None:
             overrides["back_to_back"] = self.back_to_back_m
         if overrides:

@@ -96,6 +96,11 @@ class EpisodeDomain:
         return {k: v for k, v in asdict(self).items() if v is not None}
 
 
+def cone_profile(slope: float) -> str:
+    """The wheel-profile name of the conical stand-in of slope ``slope`` (``conicity``)."""
+    return f"cone:{slope:g}"
+
+
 def check_range(key: str, value) -> tuple[float, float]:
     """``value`` as a validated (low, high) of randomisation key ``key``; errors name both."""
     low_bound, high_bound, zero_ok = RANGE_BOUNDS[key]

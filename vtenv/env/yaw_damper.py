@@ -286,7 +286,7 @@ class YawDamperEnv(gym.Env):
 
     def _mounted_pair(self, back_to_back_m: float | None = None, conicity: float | None = None):
         """The vehicle's wheel-rail pair with a drawn back-to-back and/or cone slope."""
-        wheel = None if conicity is None else f"cone:{conicity:g}"
+        wheel = None if conicity is None else D.cone_profile(conicity)
         return vehicle_pair(self.vehicle, wheel, back_to_back_m)
 
     def _apply_domain(self, domain: EpisodeDomain) -> None:
