@@ -235,5 +235,6 @@ def cmd_study(args, command: list[str]) -> int:
     else:
         run_study(study, out, command, log=_log, progress_bar=args.progress)
     print((out / "study.md").read_text())
-    _log(f"wrote {out / 'study.json'}, {out / 'study.md'}, {out / 'learning_curves.png'}")
+    written = [out / n for n in ("study.json", "study.md", "learning_curves.png")]
+    _log(f"wrote {', '.join(str(p) for p in written if p.is_file())}")  # no curves: no plot
     return 0
