@@ -389,15 +389,7 @@ def _estimates(study: Study, out: Path, label: str) -> dict:
     path = out / "baselines" / name
     if path.is_file():
         for baseline, data in json.loads(path.read_text())["controllers"].items():
-            result[baseline] = {}
-            for m in study.metrics:
-                values = [_metric(e, m) for e in data["episodes"]]
-                values = [v for v in values if v is not None]
-                if values:
-                    result[baseline][m] = interval_estimate(
-                        values, statistic="mean", confidence=study.confidence, reps=study.reps,
-                        seed=study.bootstrap_seed,
-                    ).as_dict()  # fmt: skip
+            result[baseline] = _episode_estimates(study, data["episodes"])
     return result
 
 
@@ -458,6 +450,73 @@ def _separations(estimates: dict, metrics, agents, baselines) -> list[dict]:
     return rows
 
 
+def _validation_best(run_dir: Path) -> float | None:
+    """The best validation mean return of a run (what chose its best/ policy)."""
+    path = run_dir / "evaluations.json"
+    if not path.is_file():
+        return None
+    history = json.loads(path.read_text())
+    return max((float(h["mean_return"]) for h in history), default=None)
+
+
+def _episode_estimates(study: Study, episodes: list[dict]) -> dict:
+    """metric -> the mean over held-out episodes and its interval resampling the episodes."""
+    out = {}
+    for m in study.metrics:
+        values = [v for v in (_metric(e, m) for e in episodes) if v is not None]
+        if values:
+            out[m] = interval_estimate(
+                values, statistic="mean", confidence=study.confidence, reps=study.reps,
+                seed=study.bootstrap_seed,
+            ).as_dict()  # fmt: skip
+    return out
+
+
+def _shipped(study: Study, out: Path, best_agent: str | None, heldout: dict) -> dict | None:
+    """The one policy to ship: of the best experiment (by held-out IQM), the training seed with
+    the best validation return. The held-out seeds never choose it (they would flatter it); it
+    is then judged like a baseline, by the mean over the held-out episodes and an interval that
+    resamples them, against each baseline, with its safety stops on the seeds where passive ran
+    without one."""
+    experiment = next((e for e in study.experiments
+                       if study.experiment_name(e) == best_agent), None)  # fmt: skip
+    if experiment is None:
+        return None
+    scored = [(score, seed) for seed in study.seeds
+              if (score := _validation_best(study.run_dir(out, experiment, seed))) is not None
+              and (study.run_dir(out, experiment, seed) / "heldout.json").is_file()]  # fmt: skip
+    if not scored:
+        return None
+    score, seed = max(scored, key=lambda t: (t[0], -t[1]))
+    run_dir = study.run_dir(out, experiment, seed)
+    data = json.loads((run_dir / "heldout.json").read_text())
+    episodes = data["controllers"]["agent"]["episodes"]
+    estimates = _episode_estimates(study, episodes)
+    separation = _separations({"shipped": estimates, **heldout}, study.metrics, ["shipped"],
+                              study.baselines)  # fmt: skip
+    stops_where_passive_stable = None
+    path = out / "baselines" / result_file("heldout")
+    if path.is_file():
+        passive = json.loads(path.read_text())["controllers"].get("passive")
+        if passive is not None:
+            stops_where_passive_stable = sum(
+                1 for a, p in zip(episodes, passive["episodes"], strict=True)
+                if p.get("safety_stops", 0) == 0 and a.get("safety_stops", 0) > 0)  # fmt: skip
+    name = study.experiment_name(experiment)
+    return {
+        "experiment": name,
+        "seed": seed,
+        "run_dir": str(run_dir.relative_to(out)),
+        "policy": study.policy,
+        "selected_by": "best validation mean return of the experiment's training seeds "
+        f"({score:.1f}); the held-out seeds do not choose",
+        "heldout": estimates,
+        "separation": separation,
+        "safety_stops_where_passive_stable": stops_where_passive_stable,
+        "reproduce": f"vtenv train {name} --seed {seed} --out runs/{name}_seed{seed}",
+    }
+
+
 def write_report(study: Study, out: str | Path) -> dict:
     """study.json, study.md and learning_curves.png from what ``out`` holds."""
     out = Path(out)
@@ -483,6 +542,7 @@ def write_report(study: Study, out: str | Path) -> dict:
         "robustness": robustness,
         "runs": _runs_summary(study, out),
         "best_agent": ranked[0] if ranked else None,
+        "shipped": _shipped(study, out, ranked[0] if ranked else None, heldout),
         "learning_curves": _curves(study, out),
     }
     _write_json(out / "study.json", report)
@@ -538,6 +598,23 @@ def format_report(report: dict, study: Study) -> str:
             wall = f"{r['wall_time_s']:.0f}" if r["wall_time_s"] is not None else "-"
             lines.append(f"| {name} | {r['seed']} | {r['status']} | {wall} | {r['env_steps']} |")
     lines += ["", f"Best agent by the IQM of {study.metrics[0]}: {report['best_agent']}"]
+    shipped = report.get("shipped")
+    if shipped:
+        lines += ["", f"## Shipped policy: {shipped['experiment']} seed {shipped['seed']}", "",
+                  f"Chosen by {shipped['selected_by']}. On the held-out seeds: mean over the "
+                  "episodes, interval resampling them (as for the baselines).", "",
+                  header, rule,
+                  "| shipped | " + " | ".join(_cell(shipped["heldout"].get(m))
+                                           for m in study.metrics) + " |", "",
+                  "| baseline | metric | shipped better, no overlap |",
+                  "|---|---|---|"]  # fmt: skip
+        for row in shipped["separation"]:
+            lines.append(f"| {row['baseline']} | {row['metric']} | "
+                         f"{'yes' if row['agent_better_without_overlap'] else 'no'} |")  # fmt: skip
+        stops = shipped["safety_stops_where_passive_stable"]
+        if stops is not None:
+            lines += ["", f"Safety stops on held-out seeds where passive ran without one: {stops}"]
+        lines += ["", f"Reproduce: `{shipped['reproduce']}` (then its `{shipped['policy']}/`)"]
     return "\n".join(lines)
 
 

@@ -65,6 +65,26 @@ def test_a_tiny_study_trains_evaluates_reports_and_resumes(tiny_experiment, tmp_
     assert {r["baseline"] for r in report["separation"]} == {"passive", "skyhook"}
     assert report["best_agent"] == "tiny"
     assert "## Robustness: fast" in (out / "study.md").read_text()
+    # the shipped policy: the best experiment's seed with the best validation return (never the
+    # held-out seeds), judged by the mean over its held-out episodes like a baseline
+    shipped = report["shipped"]
+    histories = {s: json.loads((out / "runs/tiny" / f"seed_{s}/evaluations.json").read_text())
+                 for s in (3, 4)}  # fmt: skip
+    best_returns = {s: max(h["mean_return"] for h in histories[s]) for s in (3, 4)}
+    assert shipped["seed"] == max((3, 4), key=lambda s: (best_returns[s], -s))
+    episodes = json.loads((out / shipped["run_dir"] / "heldout.json").read_text())
+    per_episode = [e["lateral_force_rms_kN"] for e in episodes["controllers"]["agent"]["episodes"]]
+    assert shipped["heldout"]["lateral_force_rms_kN"]["value"] == pytest.approx(
+        np.mean(per_episode)
+    )
+    assert shipped["heldout"]["lateral_force_rms_kN"]["runs"] == 2  # the 2 held-out episodes
+    assert {r["baseline"] for r in shipped["separation"]} == {"passive", "skyhook"}
+    assert (
+        shipped["reproduce"]
+        == f"vtenv train tiny --seed {shipped['seed']} --out runs/tiny_seed{shipped['seed']}"
+    )
+    assert isinstance(shipped["safety_stops_where_passive_stable"], int)
+    assert "## Shipped policy: tiny seed" in (out / "study.md").read_text()
 
     # a second invocation trains and evaluates nothing again
     def refuse(*args, **kwargs):
