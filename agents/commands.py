@@ -221,7 +221,7 @@ __all__ = [
 
 
 def cmd_study(args, command: list[str]) -> int:
-    from agents.study import StudyError, load_study, run_study, write_report
+    from agents.study import StudyError, load_study, run_study, ship_policy, write_report
 
     try:
         study = load_study(args.study)
@@ -231,10 +231,17 @@ def cmd_study(args, command: list[str]) -> int:
     if args.report_only:
         if not out.is_dir():
             raise InputError("--out", out, "expected the directory of a study that has run")
-        write_report(study, out)
+        report = write_report(study, out)
     else:
-        run_study(study, out, command, log=_log, progress_bar=args.progress)
+        report = run_study(study, out, command, log=_log, progress_bar=args.progress)
     print((out / "study.md").read_text())
     written = [out / n for n in ("study.json", "study.md", "learning_curves.png")]
     _log(f"wrote {', '.join(str(p) for p in written if p.is_file())}")  # no curves: no plot
+    if args.ship is not None:
+        try:
+            dest = ship_policy(study, out, args.ship, report)
+        except StudyError as error:
+            raise InputError("--ship", args.ship, str(error)) from None
+        _log(f"shipped {report['shipped']['experiment']} seed {report['shipped']['seed']} "
+             f"into {dest}")  # fmt: skip
     return 0

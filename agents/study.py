@@ -316,12 +316,21 @@ def run_study(study: Study, out: str | Path, command: list[str] | None = None, l
     base_dir.mkdir(exist_ok=True)
     for label, condition in conditions.items():
         path = base_dir / result_file(label)
-        if path.is_file() or not study.baselines:
-            continue
         kwargs = study.evaluation_env_kwargs(None, condition)
-        log(f"baselines {list(study.baselines)}: {label} on {kwargs}")
-        baselines = lambda env: {n: make_baseline(n, env) for n in study.baselines}  # noqa: E731
-        _write_json(path, _evaluate(study, baselines, kwargs))
+        done = json.loads(path.read_text()) if path.is_file() else None
+        if done is not None and (
+            done["env_kwargs"] != kwargs or done["seeds"] != study.heldout_seeds
+        ):
+            done = None  # another evaluation env or other seeds: evaluate all again
+        names = [n for n in study.baselines if done is None or n not in done["controllers"]]
+        if not names:
+            continue
+        log(f"baselines {names}: {label} on {kwargs}")  # a baseline added later: only it
+        baselines = lambda env, names=names: {n: make_baseline(n, env) for n in names}  # noqa: E731
+        result = _evaluate(study, baselines, kwargs)
+        if done is not None:
+            result["controllers"] = {**done["controllers"], **result["controllers"]}
+        _write_json(path, result)
     return write_report(study, out)
 
 
@@ -549,6 +558,81 @@ def write_report(study: Study, out: str | Path) -> dict:
     (out / "study.md").write_text(format_report(report, study) + "\n")
     plot_learning_curves(report, out / "learning_curves.png")
     return report
+
+
+#: Files of a run copied into a shipped policy directory beside its policy files.
+SHIPPED_RUN_FILES = ("run.json", "evaluations.json")
+
+
+def ship_policy(
+    study: Study, out: str | Path, dest: str | Path, report: dict | None = None
+) -> Path:
+    """Copy the report's shipped policy into ``dest`` (e.g. ``agents/policies/NAME``): the
+    policy files of its run's ``best/`` (or final) directory, the run's run.json and
+    evaluations.json, its held-out and robustness results under ``study/``, command.txt (the
+    command that trains it again) and a README naming the study, the choice and its numbers.
+    ``dest`` is replaced whole, written beside it first, so a failed copy leaves the old one."""
+    out, dest = Path(out), Path(dest)
+    report = report if report is not None else json.loads((out / "study.json").read_text())
+    shipped = report.get("shipped")
+    if not shipped:
+        raise StudyError(f"{out}: the study has no shipped policy yet (no finished run of its "
+                         "best experiment with a held-out evaluation)")  # fmt: skip
+    run_dir = out / shipped["run_dir"]
+    policy_dir = run_dir / "best" if shipped["policy"] == "best" else run_dir
+    tmp = dest.with_name(dest.name + ".tmp")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir(parents=True)
+    for name in ("model.zip", "vecnormalize.pkl", "config.yaml"):
+        if (policy_dir / name).is_file():
+            shutil.copy2(policy_dir / name, tmp / name)
+    for name in SHIPPED_RUN_FILES:
+        shutil.copy2(run_dir / name, tmp / name)
+    (tmp / "study").mkdir()
+    for label in ("heldout", *study.robustness):
+        path = run_dir / result_file(label)
+        if path.is_file():
+            shutil.copy2(path, tmp / "study" / path.name)
+    (tmp / "command.txt").write_text(shipped["reproduce"] + "\n")
+    (tmp / "README.md").write_text(_shipped_readme(study, report, dest.name) + "\n")
+    if dest.exists():
+        shutil.rmtree(dest)
+    tmp.replace(dest)
+    return dest
+
+
+def _shipped_readme(study: Study, report: dict, name: str) -> str:
+    shipped = report["shipped"]
+    lines = [f"# Shipped policy `{name}`: {shipped['experiment']}, training seed {shipped['seed']}",
+             "",
+             f"Study `{study.name}` (`vtenv study {study.name} --out DIR`): "
+             f"{study.description}.",
+             f"The best experiment by the held-out IQM of {study.metrics[0]} over training seeds "
+             f"{list(study.seeds)}; of its seeds, the one chosen by {shipped['selected_by']}.",
+             "",
+             "Files: `model.zip`, `vecnormalize.pkl` and `config.yaml` (the run's "
+             f"`{shipped['policy']}/`), `run.json` (versions, git commit, seeds, wall time, env "
+             "steps; its `command` is the study's), `evaluations.json` (the validation curve), "
+             "`study/` (its held-out and robustness results), `command.txt`.",
+             "",
+             "Held out (mean over episodes, 95 % interval resampling them):",
+             "",
+             "| controller | " + " | ".join(study.metrics) + " |",
+             "|---" * (len(study.metrics) + 1) + "|",
+             "| shipped | " + " | ".join(_cell(shipped["heldout"].get(m))
+                                      for m in study.metrics) + " |"]  # fmt: skip
+    for baseline in study.baselines:
+        values = report["heldout"].get(baseline, {})
+        lines.append(f"| {baseline} | " + " | ".join(_cell(values.get(m)) for m in study.metrics)
+                     + " |")  # fmt: skip
+    lines += ["", "Train it again (the study trained it with the same experiment and seed):", "",
+              f"    {shipped['reproduce']}", "",
+              f"and use `runs/{shipped['experiment']}_seed{shipped['seed']}/{shipped['policy']}/`. "
+              "Evaluate this one on the held-out seeds:", "",
+              f"    vtenv evaluate --policy agents/policies/{name} --baseline passive "
+              "--baseline skyhook --baseline lqr"]  # fmt: skip
+    return "\n".join(lines)
 
 
 def _cell(e: dict | None) -> str:

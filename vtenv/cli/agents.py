@@ -207,7 +207,8 @@ bootstrap interval, baselines' mean over episodes with theirs; which agents beat
 without overlapping intervals; the robustness tables; wall time and env steps per run) and
 DIR/learning_curves.png (validation IQM and band against env steps). A study that stopped goes
 on where it was: finished runs and evaluations are kept. --report-only rewrites the report from
-what DIR holds."""
+what DIR holds. --ship POLICY_DIR copies the shipped policy (of the best experiment, the
+training seed with the best validation return) into POLICY_DIR."""
 
 
 def _add_study_command(commands, formatter) -> None:
@@ -227,6 +228,13 @@ def _add_study_command(commands, formatter) -> None:
         "--report-only", action="store_true", help="rewrite the report; train nothing"
     )
     study.add_argument("--progress", action="store_true", help="SB3 progress bars while training")
+    study.add_argument(
+        "--ship",
+        default=None,
+        metavar="POLICY_DIR",
+        help="then copy the report's shipped policy (the best experiment's seed by validation "
+        "return) with its run files and a README into POLICY_DIR, e.g. agents/policies/NAME",
+    )
 
 
 def _cmd_study(args, command):

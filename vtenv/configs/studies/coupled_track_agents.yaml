@@ -1,5 +1,5 @@
 # Issue 17: PPO, SAC and TQC trained on the coupled (lumped) track with randomisation, 5 training
-# seeds each, judged with passive and skyhook on the flexible track on 10 held-out seeds
+# seeds each, judged with passive, skyhook and LQR on the flexible track on 10 held-out seeds
 # (interquartile mean over seeds, 95 % stratified-bootstrap intervals: agents/study.py), then the
 # robustness table outside the training ranges.
 #
@@ -17,7 +17,7 @@ evaluation:
   episodes: 10
   seed_start: 100000
   policy: best
-  baselines: [passive, skyhook]
+  baselines: [passive, skyhook, lqr]   # lqr: agents/lqr.py, designed on the rigid track
   env_kwargs: {track: flexible, speed_kmh: 400, episode_length_s: 10.0}
 robustness:                    # outside the training ranges, on the flexible track
   speed_460: {speed_kmh: 460}
