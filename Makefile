@@ -15,12 +15,12 @@ $(STAMP): $(BIN)/python pyproject.toml
 	touch $(STAMP)
 
 # The contact pre-processor, the plain simulator on the paper's curve case (coupled flexible
-# track), then passive vs skyhook vs the shipped PPO policy on 3 held-out seeds (10 s at
-# 400 km/h, rigid track): tables printed, files in results/demo/.
+# track), then passive vs skyhook vs the shipped coupled-model policy on 3 held-out seeds (10 s
+# at 400 km/h on the flexible track): tables printed, files in results/demo/.
 demo: $(STAMP)
 	$(BIN)/vtenv demo --out results/demo
 	$(BIN)/vtenv simulate configs/scenarios/paper_curve_R1000.yaml --out results/demo/curve
-	$(BIN)/vtenv evaluate --policy agents/policies/ppo_yaw_damper --baseline passive \
+	$(BIN)/vtenv evaluate --policy agents/policies/coupled_yaw_damper --baseline passive \
 		--baseline skyhook --episodes 3 --quiet --out results/demo/agents \
 		--json results/demo/agents/metrics.json
 

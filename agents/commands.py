@@ -25,8 +25,12 @@ from agents.evaluation import (
 from agents.experiment import ExperimentError, load_experiment
 from vtenv.errors import InputError
 
-#: The policy shipped with the repository (``make demo``).
+#: The first shipped policy: PPO trained and judged on the rigid track (issue 9).
 SHIPPED_POLICY = Path(__file__).resolve().parent / "policies" / "ppo_yaw_damper"
+#: The policy of the coupled model (``make demo``): the coupled-track study's choice, trained on
+#: the lumped track with randomisation and judged on the flexible track (issue 17;
+#: ``vtenv study coupled_track_agents --out DIR --ship agents/policies/coupled_yaw_damper``).
+COUPLED_POLICY = Path(__file__).resolve().parent / "policies" / "coupled_yaw_damper"
 
 
 def _log(message: str) -> None:
@@ -211,6 +215,7 @@ def cmd_speed_sweep(args, command: list[str]) -> int:
 
 
 __all__ = [
+    "COUPLED_POLICY",
     "METRIC_KEYS",
     "SHIPPED_POLICY",
     "cmd_evaluate",

@@ -5,8 +5,11 @@
 
     <!-- vtenv readme-tables: comparison -->  ...  <!-- /vtenv readme-tables: comparison -->
     <!-- vtenv readme-tables: speed-sweep -->  ...  <!-- /vtenv readme-tables: speed-sweep -->
+    <!-- vtenv readme-tables: study -->  ...  <!-- /vtenv readme-tables: study -->
 
-with the tables built here, so the numbers in the README are those of the files, never typed.
+(the last from ``--study DIR/study.json`` of ``vtenv study``: held out, the shipped policy,
+robustness) with the tables built here, so the numbers in the README are those of the files,
+never typed.
 Several ``--sweep`` files (e.g. one run at 300-460 km/h, one at 500-540 km/h) are merged by speed;
 the critical speed is recomputed over the merged speeds with the files' threshold.
 """
@@ -19,7 +22,7 @@ from pathlib import Path
 
 from agents.evaluation import table_rows
 
-MARKERS = ("comparison", "speed-sweep")
+MARKERS = ("comparison", "speed-sweep", "study")
 
 
 class ReportError(ValueError):
@@ -113,6 +116,67 @@ def sweep_table(paths) -> str:
     return _markdown(header, rows)
 
 
+#: The study table's columns: (metric key, header, format).
+STUDY_COLUMNS = (
+    ("lateral_force_rms_kN", "Y rms (kN)", "{:.2f}"),
+    ("frame_accel_rms_ms2", "frame acc rms (m/s2)", "{:.2f}"),
+    ("safety_stops", "safety stops (share)", "{:.2f}"),
+    ("derailment_quotient_2m_max", "(Y/Q)2m max", "{:.3f}"),
+    ("actuator_force_rms_kN", "actuator F rms (kN)", "{:.2f}"),
+)
+
+
+def _estimate_cell(estimate: dict | None, fmt: str) -> str:
+    if estimate is None:
+        return "-"
+    value, low, high = (fmt.format(estimate[k]) for k in ("value", "low", "high"))
+    return f"{value} [{low}, {high}]"
+
+
+def study_table(path) -> str:
+    """Held-out and robustness tables of a ``vtenv study`` report (its study.json)."""
+    data = _load(path, "--study")
+    for key in ("heldout", "robustness", "training_seeds", "heldout_seeds"):
+        if key not in data:
+            raise ReportError(
+                f"--study {str(path)!r}: no {key!r} (expected vtenv study's study.json)"
+            )
+    agents = [name for name in data["heldout"] if name in data.get("runs", {})]
+    columns = [c for c in STUDY_COLUMNS if any(c[0] in v for v in data["heldout"].values())]
+    header = ["controller", *[c[1] for c in columns]]
+    rows = []
+    for name, values in data["heldout"].items():
+        if name in agents:
+            runs = max((e.get("runs", 0) for e in values.values()), default=0)
+            total = len(data["training_seeds"])
+            label = (f"{name}, IQM of {runs} seeds" if runs == total
+                     else f"{name}, {runs} of {total} seeds (not ranked yet)")  # fmt: skip
+        else:
+            label = f"{name}, mean of {len(data['heldout_seeds'])} episodes"
+        rows.append([label, *[_estimate_cell(values.get(k), f) for k, _, f in columns]])
+    shipped = data.get("shipped")
+    if shipped:
+        cells = [_estimate_cell(shipped["heldout"].get(k), f) for k, _, f in columns]
+        rows.append([f"shipped: {shipped['experiment']} seed {shipped['seed']}, mean of "
+                     f"{len(data['heldout_seeds'])} episodes", *cells])  # fmt: skip
+    parts = [_markdown(header, rows)]
+    controllers = list(data["heldout"])
+    if data["robustness"]:
+        rows = []
+        for label, estimates in data["robustness"].items():
+            rows.append([label, *[_estimate_cell(estimates.get(c, {}).get("lateral_force_rms_kN"),
+                                                 "{:.2f}") for c in controllers]])  # fmt: skip
+        parts += ["", "Robustness, Y rms (kN) [95 % CI]:", "",
+                  _markdown(["condition", *controllers], rows)]  # fmt: skip
+        rows = []
+        for label, estimates in data["robustness"].items():
+            rows.append([label, *[_estimate_cell(estimates.get(c, {}).get("safety_stops"),
+                                                 "{:.2f}") for c in controllers]])  # fmt: skip
+        parts += ["", "Robustness, safety stops (share of episodes) [95 % CI]:", "",
+                  _markdown(["condition", *controllers], rows)]  # fmt: skip
+    return "\n".join(parts)
+
+
 def replace_between_markers(text: str, marker: str, table: str, where: str = "README") -> str:
     """``text`` with the lines between ``<!-- vtenv readme-tables: marker -->`` and its closing
     marker replaced by ``table``; ReportError when the markers are missing."""
@@ -124,7 +188,7 @@ def replace_between_markers(text: str, marker: str, table: str, where: str = "RE
     return pattern.sub(lambda _: f"{start}\n{table}\n{end}", text, count=1)
 
 
-def update_readme(readme, evaluate=None, sweeps=None) -> list[str]:
+def update_readme(readme, evaluate=None, sweeps=None, study=None) -> list[str]:
     """Rewrite the tables of ``readme`` from the JSON files; returns the markers rewritten."""
     path = Path(readme)
     try:
@@ -138,8 +202,11 @@ def update_readme(readme, evaluate=None, sweeps=None) -> list[str]:
     if sweeps:
         text = replace_between_markers(text, "speed-sweep", sweep_table(sweeps), str(path))
         done.append("speed-sweep")
+    if study is not None:
+        text = replace_between_markers(text, "study", study_table(study), str(path))
+        done.append("study")
     if not done:
-        raise ReportError("expected --evaluate and/or --sweep")
+        raise ReportError("expected --evaluate, --sweep and/or --study")
     path.write_text(text)
     return done
 
@@ -149,6 +216,7 @@ __all__ = [
     "ReportError",
     "comparison_table",
     "replace_between_markers",
+    "study_table",
     "sweep_table",
     "update_readme",
 ]

@@ -533,8 +533,11 @@ def write_report(study: Study, out: str | Path) -> dict:
     heldout = _estimates(study, out, "heldout")
     robustness = {label: _estimates(study, out, label) for label in study.robustness}
     primary = study.metrics[0]
-    ranked = sorted((a for a in agents if primary in heldout.get(a, {})),
-                    key=lambda a: heldout[a][primary]["value"])  # fmt: skip
+    # only an experiment with every training seed evaluated competes: one lucky seed of an
+    # unfinished experiment must not outrank five
+    complete = [a for a in agents
+                if heldout.get(a, {}).get(primary, {}).get("runs") == len(study.seeds)]  # fmt: skip
+    ranked = sorted(complete, key=lambda a: heldout[a][primary]["value"])
     report = {
         "name": study.name,
         "evaluation_env_kwargs": study.evaluation_env_kwargs(None),
@@ -551,6 +554,7 @@ def write_report(study: Study, out: str | Path) -> dict:
         "robustness": robustness,
         "runs": _runs_summary(study, out),
         "best_agent": ranked[0] if ranked else None,
+        "incomplete_agents": [a for a in agents if a not in complete],
         "shipped": _shipped(study, out, ranked[0] if ranked else None, heldout),
         "learning_curves": _curves(study, out),
     }
@@ -682,6 +686,9 @@ def format_report(report: dict, study: Study) -> str:
             wall = f"{r['wall_time_s']:.0f}" if r["wall_time_s"] is not None else "-"
             lines.append(f"| {name} | {r['seed']} | {r['status']} | {wall} | {r['env_steps']} |")
     lines += ["", f"Best agent by the IQM of {study.metrics[0]}: {report['best_agent']}"]
+    if report.get("incomplete_agents"):
+        lines += ["", "Not ranked, not every training seed evaluated yet: "
+                  + ", ".join(report["incomplete_agents"])]  # fmt: skip
     shipped = report.get("shipped")
     if shipped:
         lines += ["", f"## Shipped policy: {shipped['experiment']} seed {shipped['seed']}", "",

@@ -8,7 +8,13 @@ import numpy as np
 import pytest
 
 from agents.evaluation import Comparison, Episode
-from agents.report import ReportError, comparison_table, replace_between_markers, sweep_table
+from agents.report import (
+    ReportError,
+    comparison_table,
+    replace_between_markers,
+    study_table,
+    sweep_table,
+)
 from vtenv.cli import main
 
 
@@ -88,3 +94,44 @@ def test_bad_input_is_one_clear_error(tmp_path, capsys):
     readme.write_text("nothing\n")
     assert main(["readme-tables", "--sweep", str(old), "--readme", str(readme)]) == 2
     assert "no 'controllers'" in capsys.readouterr().err
+
+
+def _estimate(value, low, high):
+    return {"value": value, "low": low, "high": high, "runs": 5, "tasks": 1,
+            "statistic": "iqm", "confidence": 0.95}  # fmt: skip
+
+
+def test_the_study_tables_come_from_study_json(tmp_path):
+    heldout = {
+        "ppo_coupled": {"lateral_force_rms_kN": _estimate(3.18, 3.08, 3.33),
+                        "safety_stops": _estimate(0.0, 0.0, 0.0)},
+        "passive": {"lateral_force_rms_kN": _estimate(9.55, 9.19, 9.9),
+                    "safety_stops": _estimate(1.0, 1.0, 1.0)},
+    }  # fmt: skip
+    data = {
+        "heldout": heldout,
+        "robustness": {"speed_460": heldout},
+        "training_seeds": [1, 2, 3, 4, 5],
+        "heldout_seeds": list(range(100000, 100010)),
+        "runs": {"ppo_coupled": [{"seed": s} for s in range(1, 6)]},
+        "shipped": {"experiment": "ppo_coupled", "seed": 5,
+                    "heldout": {"lateral_force_rms_kN": _estimate(3.1, 3.06, 3.14)}},
+    }  # fmt: skip
+    path = tmp_path / "study.json"
+    path.write_text(json.dumps(data))
+    table = study_table(path)
+    lines = table.splitlines()
+    assert lines[0] == "| controller | Y rms (kN) | safety stops (share) |"
+    assert "| ppo_coupled, IQM of 5 seeds | 3.18 [3.08, 3.33] | 0.00 [0.00, 0.00] |" in lines
+    assert "| passive, mean of 10 episodes | 9.55 [9.19, 9.90] | 1.00 [1.00, 1.00] |" in lines
+    assert "| shipped: ppo_coupled seed 5, mean of 10 episodes | 3.10 [3.06, 3.14] | - |" in lines
+    assert "| speed_460 | 3.18 [3.08, 3.33] | 9.55 [9.19, 9.90] |" in lines
+    readme = tmp_path / "README.md"
+    readme.write_text(
+        "a\n<!-- vtenv readme-tables: study -->\n<!-- /vtenv readme-tables: study -->\n"
+    )
+    assert main(["readme-tables", "--study", str(path), "--readme", str(readme)]) == 0
+    assert table in readme.read_text()
+    path.write_text(json.dumps({"heldout": {}}))
+    with pytest.raises(ReportError, match="no 'robustness'"):
+        study_table(path)

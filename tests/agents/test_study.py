@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -99,8 +100,46 @@ def test_a_tiny_study_trains_evaluates_reports_and_resumes(tiny_experiment, tmp_
     from vtenv.cli import main
 
     (out / "study.md").unlink()
-    assert main(["study", study.source, "--out", str(out), "--report-only"]) == 0
+    ship = tmp_path / "policies" / "tiny_policy"
+    assert main(["study", study.source, "--out", str(out), "--report-only",
+                 "--ship", str(ship)]) == 0  # fmt: skip
     assert (out / "study.md").is_file()
+    # --ship: the chosen run's best/ policy, its run files and results, how to train it again
+    run = out / report["shipped"]["run_dir"]
+    assert (ship / "model.zip").read_bytes() == (run / "best" / "model.zip").read_bytes()
+    for name in ("vecnormalize.pkl", "config.yaml", "run.json", "evaluations.json", "README.md",
+                 "study/heldout.json", "study/robustness_fast.json"):  # fmt: skip
+        assert (ship / name).is_file(), name
+    assert (ship / "command.txt").read_text().strip() == report["shipped"]["reproduce"]
+    from agents.training import TrainedPolicy
+
+    assert TrainedPolicy(ship).experiment.seed == report["shipped"]["seed"]
+
+    # a baseline added to the study is evaluated alone, on the same seeds, and merged
+    evaluated = []
+    monkeypatch.undo()
+    real_evaluate = S._evaluate
+
+    def recording(study_, make_controllers, env_kwargs):
+        result = real_evaluate(study_, make_controllers, env_kwargs)
+        evaluated.append(sorted(result["controllers"]))
+        return result
+
+    monkeypatch.setattr(S, "_evaluate", recording)
+    wider = dataclasses.replace(study, baselines=("passive", "skyhook", "pd"))
+    S.run_study(wider, out, log=lambda m: None)
+    assert evaluated == [["pd"], ["pd"]]  # held out and the one robustness condition
+    merged = json.loads((out / "baselines/heldout.json").read_text())["controllers"]
+    assert set(merged) == {"passive", "skyhook", "pd"}
+    assert merged["passive"] == base
+
+    # an experiment with a training seed not yet evaluated is reported but neither ranked nor
+    # shipped from
+    (out / "runs/tiny/seed_4/heldout.json").unlink()
+    partial = S.write_report(study, out)
+    assert partial["heldout"]["tiny"]["lateral_force_rms_kN"]["runs"] == 1
+    assert partial["best_agent"] is None and partial["shipped"] is None
+    assert partial["incomplete_agents"] == ["tiny"]
 
 
 def test_the_study_command_names_bad_input(tmp_path, capsys):

@@ -185,15 +185,19 @@ def _add_agent_commands(commands, formatter) -> None:
 def _add_report_command(commands, formatter) -> None:
     tables = commands.add_parser(
         "readme-tables",
-        help="write the README's agents comparison and speed-sweep tables from their JSON",
+        help="write the README's agents comparison, speed-sweep and study tables from their JSON",
         description="Replaces the README's tables between '<!-- vtenv readme-tables: comparison "
-        "-->' / 'speed-sweep' markers with tables built from the JSON of vtenv evaluate --json "
-        "and vtenv speed-sweep --json (several sweep files are merged by speed).",
+        "-->' / 'speed-sweep' / 'study' markers with tables built from the JSON of vtenv "
+        "evaluate --json, vtenv speed-sweep --json (several sweep files are merged by speed) "
+        "and vtenv study's study.json.",
         formatter_class=formatter,
     )
     tables.add_argument("--evaluate", default=None, metavar="FILE", help="vtenv evaluate JSON")
     tables.add_argument(
         "--sweep", action="append", default=None, metavar="FILE", help="speed-sweep JSON (repeat)"
+    )
+    tables.add_argument(
+        "--study", default=None, metavar="FILE", help="vtenv study's study.json (the study tables)"
     )
     tables.add_argument("--readme", default="README.md", metavar="FILE", help="default README.md")
 
@@ -247,7 +251,7 @@ def _cmd_readme_tables(args, command):
     from agents.report import ReportError, update_readme
 
     try:
-        done = update_readme(args.readme, args.evaluate, args.sweep)
+        done = update_readme(args.readme, args.evaluate, args.sweep, args.study)
     except ReportError as error:
         print(f"{PROG} readme-tables: error: {error}", file=sys.stderr)
         return 2
