@@ -614,6 +614,9 @@ def _shipped_readme(study: Study, report: dict, name: str) -> str:
              f"{study.description}.",
              f"The best experiment by the held-out IQM of {study.metrics[0]} over training seeds "
              f"{list(study.seeds)}; of its seeds, the one chosen by {shipped['selected_by']}.",
+             *([f"Not ranked yet (training seeds still to evaluate): "
+                f"{', '.join(report['incomplete_agents'])}; the choice may change when they are "
+                "in."] if report.get("incomplete_agents") else []),
              "",
              "Files: `model.zip`, `vecnormalize.pkl` and `config.yaml` (the run's "
              f"`{shipped['policy']}/`), `run.json` (versions, git commit, seeds, wall time, env "
