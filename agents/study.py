@@ -29,7 +29,14 @@ stopped goes on where it was; the report is rewritten from what exists):
 * ``runs/<experiment>/seed_<s>/``: the ``vtenv train`` run directory, plus ``heldout.json``
   (pooled and per-episode metrics on the held-out seeds) and ``robustness_<condition>.json``;
 * ``baselines/heldout.json``, ``baselines/robustness_<condition>.json``;
-* ``study.json``, ``study.md``: the estimates; ``learning_curves.png``.
+* ``study.json``, ``study.md``: the estimates, the ranking and the shipped choice;
+  ``learning_curves.png``.
+
+Ranking and shipping: only an experiment with every training seed evaluated is ranked (by the
+IQM of the first metric). The shipped policy is, of the best experiment, the training seed with
+the best validation return (never the held-out seeds); it is judged like a baseline, by the mean
+over the held-out episodes, against each baseline. ``vtenv study ... --ship DIR`` copies it with
+its run files, results and a README (:func:`ship_policy`).
 
 Statistics: an agent's score for a metric is its run's pooled value over the held-out episodes
 (what ``vtenv evaluate`` reports; ``safety_stops`` as a share of the episodes); the estimate is
@@ -624,15 +631,10 @@ def _shipped_readme(study: Study, report: dict, name: str) -> str:
              "`study/` (its held-out and robustness results), `command.txt`.",
              "",
              "Held out (mean over episodes, 95 % interval resampling them):",
-             "",
-             "| controller | " + " | ".join(study.metrics) + " |",
-             "|---" * (len(study.metrics) + 1) + "|",
-             "| shipped | " + " | ".join(_cell(shipped["heldout"].get(m))
-                                      for m in study.metrics) + " |"]  # fmt: skip
-    for baseline in study.baselines:
-        values = report["heldout"].get(baseline, {})
-        lines.append(f"| {baseline} | " + " | ".join(_cell(values.get(m)) for m in study.metrics)
-                     + " |")  # fmt: skip
+             ""]  # fmt: skip
+    rows = {"shipped": shipped["heldout"]}
+    rows.update({b: report["heldout"].get(b, {}) for b in study.baselines})
+    lines += _metric_table(study, rows)
     lines += ["", "Train it again (the study trained it with the same experiment and seed):", "",
               f"    {shipped['reproduce']}", "",
               f"and use `runs/{shipped['experiment']}_seed{shipped['seed']}/{shipped['policy']}/`. "
@@ -648,6 +650,16 @@ def _cell(e: dict | None) -> str:
     return f"{e['value']:.3g} [{e['low']:.3g}, {e['high']:.3g}] (n={e['runs']})"
 
 
+def _metric_table(study: Study, rows: dict[str, dict]) -> list[str]:
+    """Markdown lines: a row per controller (label -> metric -> estimate), a column per metric."""
+    lines = ["| controller | " + " | ".join(study.metrics) + " |",
+             "|---" * (len(study.metrics) + 1) + "|"]  # fmt: skip
+    for label, values in rows.items():
+        lines.append(f"| {label} | " + " | ".join(_cell(values.get(m)) for m in study.metrics)
+                     + " |")  # fmt: skip
+    return lines
+
+
 def format_report(report: dict, study: Study) -> str:
     """The Markdown tables of study.md."""
     lines = [f"# Study {report['name']}", "",
@@ -655,13 +667,7 @@ def format_report(report: dict, study: Study) -> str:
              f"{report['evaluation_env_kwargs']}; agents: {report['statistics']['agents']}; "
              f"baselines: {report['statistics']['baselines']}; "
              f"{report['statistics']['confidence']:.0%} intervals.", ""]  # fmt: skip
-    controllers = list(report["heldout"])
-    header = "| controller | " + " | ".join(study.metrics) + " |"
-    rule = "|---" * (len(study.metrics) + 1) + "|"
-    lines += ["## Held out", "", header, rule]
-    for c in controllers:
-        cells = [_cell(report["heldout"][c].get(m)) for m in study.metrics]
-        lines.append(f"| {c} | " + " | ".join(cells) + " |")
+    lines += ["## Held out", "", *_metric_table(study, report["heldout"])]
     lines += [
         "",
         "## Separation (agent interval wholly better than the baseline's)",
@@ -673,10 +679,8 @@ def format_report(report: dict, study: Study) -> str:
         lines.append(f"| {row['agent']} | {row['baseline']} | {row['metric']} | "
                      f"{'yes' if row['agent_better_without_overlap'] else 'no'} |")  # fmt: skip
     for label, estimates in report["robustness"].items():
-        lines += ["", f"## Robustness: {label} {study.robustness[label]}", "", header, rule]
-        for c, values in estimates.items():
-            lines.append(f"| {c} | " + " | ".join(_cell(values.get(m)) for m in study.metrics)
-                         + " |")  # fmt: skip
+        lines += ["", f"## Robustness: {label} {study.robustness[label]}", "",
+                  *_metric_table(study, estimates)]  # fmt: skip
     lines += [
         "",
         "## Runs",
@@ -697,9 +701,7 @@ def format_report(report: dict, study: Study) -> str:
         lines += ["", f"## Shipped policy: {shipped['experiment']} seed {shipped['seed']}", "",
                   f"Chosen by {shipped['selected_by']}. On the held-out seeds: mean over the "
                   "episodes, interval resampling them (as for the baselines).", "",
-                  header, rule,
-                  "| shipped | " + " | ".join(_cell(shipped["heldout"].get(m))
-                                           for m in study.metrics) + " |", "",
+                  *_metric_table(study, {"shipped": shipped["heldout"]}), "",
                   "| baseline | metric | shipped better, no overlap |",
                   "|---|---|---|"]  # fmt: skip
         for row in shipped["separation"]:
