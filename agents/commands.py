@@ -226,7 +226,7 @@ __all__ = [
 
 
 def cmd_study(args, command: list[str]) -> int:
-    from agents.study import StudyError, load_study, run_study, ship_policy, write_report
+    from agents.study import ShipError, StudyError, load_study, run_study, ship_policy, write_report
 
     try:
         study = load_study(args.study)
@@ -245,7 +245,7 @@ def cmd_study(args, command: list[str]) -> int:
     if args.ship is not None:
         try:
             dest = ship_policy(study, out, args.ship, report)
-        except StudyError as error:
+        except ShipError as error:
             raise InputError("--ship", args.ship, str(error)) from None
         _log(f"shipped {report['shipped']['experiment']} seed {report['shipped']['seed']} "
              f"into {dest}")  # fmt: skip
