@@ -161,18 +161,13 @@ def study_table(path) -> str:
                      f"{len(data['heldout_seeds'])} episodes", *cells])  # fmt: skip
     parts = [_markdown(header, rows)]
     controllers = list(data["heldout"])
-    if data["robustness"]:
-        rows = []
-        for label, estimates in data["robustness"].items():
-            rows.append([label, *[_estimate_cell(estimates.get(c, {}).get("lateral_force_rms_kN"),
-                                                 "{:.2f}") for c in controllers]])  # fmt: skip
-        parts += ["", "Robustness, Y rms (kN) [95 % CI]:", "",
-                  _markdown(["condition", *controllers], rows)]  # fmt: skip
-        rows = []
-        for label, estimates in data["robustness"].items():
-            rows.append([label, *[_estimate_cell(estimates.get(c, {}).get("safety_stops"),
-                                                 "{:.2f}") for c in controllers]])  # fmt: skip
-        parts += ["", "Robustness, safety stops (share of episodes) [95 % CI]:", "",
+    robustness = (("lateral_force_rms_kN", "Y rms (kN)"),
+                  ("safety_stops", "safety stops (share of episodes)"))  # fmt: skip
+    for key, title in robustness if data["robustness"] else ():
+        rows = [[label, *[_estimate_cell(estimates.get(c, {}).get(key), "{:.2f}")
+                          for c in controllers]]
+                for label, estimates in data["robustness"].items()]  # fmt: skip
+        parts += ["", f"Robustness, {title} [95 % CI]:", "",
                   _markdown(["condition", *controllers], rows)]  # fmt: skip
     return "\n".join(parts)
 

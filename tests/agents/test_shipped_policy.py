@@ -12,16 +12,24 @@ from agents.evaluation import run_episode
 from agents.training import TrainedPolicy, make_env
 
 
-def test_shipped_policy_loads_and_evaluates_deterministically():
-    policy = TrainedPolicy(SHIPPED_POLICY)
-    assert policy.experiment.algo == "ppo"
-    assert policy.env_kwargs["track"] == "rigid"
-    env = make_env(policy.experiment.env_id, {**policy.env_kwargs, "episode_length_s": 0.3})
+def _acts_deterministically(directory, episode_length_s: float) -> TrainedPolicy:
+    """A short held-out episode twice, from two loads of the policy: the same forces, not zero."""
+    policy = TrainedPolicy(directory)
+    kwargs = {**policy.env_kwargs, "episode_length_s": episode_length_s}
+    env = make_env(policy.experiment.env_id, kwargs)
     first = run_episode(env, policy, 100_000)
-    again = run_episode(env, TrainedPolicy(SHIPPED_POLICY), 100_000)
-    assert first.steps == again.steps == 30
+    again = run_episode(env, TrainedPolicy(directory), 100_000)
+    rate_hz = kwargs.get("control_rate_hz", 100.0)  # the env's default control rate
+    assert first.steps == again.steps == round(episode_length_s * rate_hz)
     np.testing.assert_array_equal(first.actuator_force_n, again.actuator_force_n)
     assert np.abs(first.actuator_force_n).max() > 0.0
+    return policy
+
+
+def test_shipped_policy_loads_and_evaluates_deterministically():
+    policy = _acts_deterministically(SHIPPED_POLICY, 0.3)
+    assert policy.experiment.algo == "ppo"
+    assert policy.env_kwargs["track"] == "rigid"
 
 
 def test_shipped_policy_records_how_it_was_made():
@@ -33,16 +41,10 @@ def test_shipped_policy_records_how_it_was_made():
 
 
 def test_coupled_policy_acts_deterministically_on_the_flexible_track():
-    policy = TrainedPolicy(COUPLED_POLICY)
+    policy = _acts_deterministically(COUPLED_POLICY, 0.2)
     assert policy.experiment.algo in ("ppo", "sac", "tqc")
     assert policy.experiment.env_kwargs["track"] == "lumped"  # trained on the lumped track
     assert policy.env_kwargs["track"] == "flexible"  # judged on the flexible one
-    env = make_env(policy.experiment.env_id, {**policy.env_kwargs, "episode_length_s": 0.2})
-    first = run_episode(env, policy, 100_000)
-    again = run_episode(env, TrainedPolicy(COUPLED_POLICY), 100_000)
-    assert first.steps == again.steps == 20
-    np.testing.assert_array_equal(first.actuator_force_n, again.actuator_force_n)
-    assert np.abs(first.actuator_force_n).max() > 0.0
 
 
 def test_coupled_policy_records_its_study_and_how_to_train_it_again():
