@@ -151,6 +151,14 @@ def test_the_study_command_names_bad_input(tmp_path, capsys):
                  "--report-only"]) == 2  # fmt: skip
     assert "expected the directory of a study that has run" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+    # --ship before any experiment has all its seeds evaluated: nothing to ship, nothing written
+    (tmp_path / "empty").mkdir()
+    ship = tmp_path / "policies" / "p"
+    assert main(["study", "coupled_track_agents", "--out", str(tmp_path / "empty"),
+                 "--report-only", "--ship", str(ship)]) == 2  # fmt: skip
+    err = capsys.readouterr().err
+    assert "--ship" in err and "no shipped policy yet" in err
+    assert not ship.exists() and not ship.with_name("p.tmp").exists()
 
 
 @pytest.mark.parametrize(
