@@ -238,7 +238,9 @@ def cmd_study(args, command: list[str]) -> int:
             raise InputError("--out", out, "expected the directory of a study that has run")
         report = write_report(study, out)
     else:
-        report = run_study(study, out, command, log=_log, progress_bar=args.progress)
+        report = run_study(
+            study, out, command, log=_log, progress_bar=args.progress, jobs=args.jobs
+        )
     print((out / "study.md").read_text())
     written = [out / n for n in ("study.json", "study.md", "learning_curves.png")]
     _log(f"wrote {', '.join(str(p) for p in written if p.is_file())}")  # no curves: no plot

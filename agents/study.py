@@ -39,8 +39,12 @@ from __future__ import annotations
 
 import copy
 import json
+import multiprocessing
+import os
 import shutil
 import sys
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -267,58 +271,147 @@ def _evaluate(study: Study, make_controllers, env_kwargs: dict) -> dict:
             "controllers": _episode_metrics(comparison)}  # fmt: skip
 
 
-def run_study(study: Study, out: str | Path, command: list[str] | None = None, log=None,
-              progress_bar: bool = False) -> dict:  # fmt: skip
-    """Train, evaluate and report ``study`` into ``out`` (module docstring); returns the report."""
-    from agents.evaluation import make_baseline
+def _stderr_log(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # someone else's process
+    return True
+
+
+@contextmanager
+def _claimed(lock: Path):
+    """Hold ``lock`` (a file naming this process) while a unit runs; yields False when a live
+    process holds it already (two ``vtenv study`` on one directory never train the same run),
+    and takes over a lock whose process is gone."""
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            try:
+                holder = int(lock.read_text().strip() or 0)
+            except (FileNotFoundError, ValueError):
+                holder = 0
+            if holder and holder != os.getpid() and _pid_alive(holder):
+                yield False
+                return
+            lock.unlink(missing_ok=True)  # stale: its process is gone
+            continue
+        with os.fdopen(fd, "w") as f:
+            f.write(f"{os.getpid()}\n")
+        try:
+            yield True
+        finally:
+            lock.unlink(missing_ok=True)
+        return
+    yield False
+
+
+def _train_and_evaluate(study: Study, out: Path, index: int, seed: int, command: list[str],
+                        progress_bar: bool, log) -> None:  # fmt: skip
+    """One unit of a study: experiment ``index`` from ``seed``, trained unless finished, then
+    each held-out and robustness evaluation it lacks."""
     from agents.training import TrainedPolicy, train
 
-    log = log or (lambda message: print(message, file=sys.stderr))
+    experiment = study.experiments[index]
+    name = study.experiment_name(experiment)
+    run_dir = study.run_dir(out, experiment, seed)
+    with _claimed(out / "runs" / ".locks" / f"{name}_seed_{seed}.lock") as mine:
+        if not mine:
+            log(f"{name} seed {seed}: another process is running it; skipped")
+            return
+        info_path = run_dir / "run.json"
+        finished = info_path.is_file() and (
+            json.loads(info_path.read_text()).get("status") == "finished"
+        )
+        if not finished:
+            if run_dir.exists():  # an interrupted run starts again from nothing
+                shutil.rmtree(run_dir)
+            train(experiment.with_overrides(seed=seed), run_dir, command,
+                  progress_bar=progress_bar, log=log)  # fmt: skip
+        policy_dir = run_dir / "best" if study.policy == "best" else run_dir
+        for label, condition in {"heldout": None, **study.robustness}.items():
+            path = run_dir / result_file(label)
+            if path.is_file():
+                continue
+            policy = TrainedPolicy(policy_dir)
+            kwargs = study.evaluation_env_kwargs(experiment, condition)
+            log(f"{name} seed {seed}: {label} on {kwargs}")
+            _write_json(path, _evaluate(study, lambda env, p=policy: {"agent": p}, kwargs))
+
+
+def _evaluate_baselines(study: Study, out: Path, log) -> None:
+    """The baselines on the held-out seeds and in every robustness condition; a baseline added to
+    a study that has run is evaluated alone and merged into the condition's file."""
+    from agents.evaluation import make_baseline
+
+    base_dir = out / "baselines"
+    base_dir.mkdir(exist_ok=True)
+    with _claimed(out / "runs" / ".locks" / "baselines.lock") as mine:
+        if not mine:
+            log("baselines: another process is running them; skipped")
+            return
+        for label, condition in {"heldout": None, **study.robustness}.items():
+            path = base_dir / result_file(label)
+            kwargs = study.evaluation_env_kwargs(None, condition)
+            done = json.loads(path.read_text()) if path.is_file() else None
+            if done is not None and (
+                done["env_kwargs"] != kwargs or done["seeds"] != study.heldout_seeds
+            ):
+                done = None  # another evaluation env or other seeds: evaluate all again
+            names = [n for n in study.baselines if done is None or n not in done["controllers"]]
+            if not names:
+                continue
+            log(f"baselines {names}: {label} on {kwargs}")
+            baselines = lambda env, names=names: {n: make_baseline(n, env) for n in names}  # noqa: E731
+            result = _evaluate(study, baselines, kwargs)
+            if done is not None:
+                result["controllers"] = {**done["controllers"], **result["controllers"]}
+            _write_json(path, result)
+
+
+def _run_unit(study: Study, out: Path, unit, command: list[str], progress_bar: bool, log) -> None:
+    if unit is None:
+        _evaluate_baselines(study, out, log)
+    else:
+        _train_and_evaluate(study, out, *unit, command, progress_bar, log)
+
+
+def run_study(study: Study, out: str | Path, command: list[str] | None = None, log=None,
+              progress_bar: bool = False, jobs: int = 1) -> dict:  # fmt: skip
+    """Train, evaluate and report ``study`` into ``out`` (module docstring); returns the report.
+
+    The units (each experiment x training seed with its evaluations, and the baselines) run one
+    after another, or on ``jobs`` worker processes (forkserver, as SB3's SubprocVecEnv): each
+    unit holds a lock file while it runs, so no two processes train the same run. With jobs > 1
+    the workers log to stderr and a failed unit is raised once the others have finished."""
+    if not (isinstance(jobs, int) and jobs >= 1):
+        raise ValueError(f"jobs = {jobs!r}: expected a whole number of processes, at least 1")
+    log = log or _stderr_log
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     command = command or ["vtenv", "study", study.source, "--out", str(out)]
     (out / "study.yaml").write_text(yaml.safe_dump(_resolved(study), sort_keys=False))
-    conditions = {"heldout": None, **study.robustness}
-    for experiment in study.experiments:
-        for seed in study.seeds:
-            run_dir = study.run_dir(out, experiment, seed)
-            info_path = run_dir / "run.json"
-            finished = info_path.is_file() and (
-                json.loads(info_path.read_text()).get("status") == "finished"
-            )
-            if not finished:
-                if run_dir.exists():  # an interrupted run starts again from nothing
-                    shutil.rmtree(run_dir)
-                train(experiment.with_overrides(seed=seed), run_dir, command,
-                      progress_bar=progress_bar, log=log)  # fmt: skip
-            policy_dir = run_dir / "best" if study.policy == "best" else run_dir
-            for label, condition in conditions.items():
-                path = run_dir / result_file(label)
-                if path.is_file():
-                    continue
-                policy = TrainedPolicy(policy_dir)
-                kwargs = study.evaluation_env_kwargs(experiment, condition)
-                log(f"{study.experiment_name(experiment)} seed {seed}: {label} on {kwargs}")
-                _write_json(path, _evaluate(study, lambda env, p=policy: {"agent": p}, kwargs))
-    base_dir = out / "baselines"
-    base_dir.mkdir(exist_ok=True)
-    for label, condition in conditions.items():
-        path = base_dir / result_file(label)
-        kwargs = study.evaluation_env_kwargs(None, condition)
-        done = json.loads(path.read_text()) if path.is_file() else None
-        if done is not None and (
-            done["env_kwargs"] != kwargs or done["seeds"] != study.heldout_seeds
-        ):
-            done = None  # another evaluation env or other seeds: evaluate all again
-        names = [n for n in study.baselines if done is None or n not in done["controllers"]]
-        if not names:
-            continue
-        log(f"baselines {names}: {label} on {kwargs}")  # a baseline added later: only it
-        baselines = lambda env, names=names: {n: make_baseline(n, env) for n in names}  # noqa: E731
-        result = _evaluate(study, baselines, kwargs)
-        if done is not None:
-            result["controllers"] = {**done["controllers"], **result["controllers"]}
-        _write_json(path, result)
+    units = [(i, seed) for i in range(len(study.experiments)) for seed in study.seeds]
+    units.append(None)  # the baselines
+    if jobs == 1:
+        for unit in units:
+            _run_unit(study, out, unit, command, progress_bar, log)
+    else:
+        context = multiprocessing.get_context("forkserver")
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+            futures = [pool.submit(_run_unit, study, out, unit, command, False, _stderr_log)
+                       for unit in units]  # fmt: skip
+            errors = [f.exception() for f in futures if f.exception() is not None]
+        if errors:
+            raise errors[0]
     return write_report(study, out)
 
 

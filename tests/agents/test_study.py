@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 
 import numpy as np
 import pytest
@@ -176,3 +177,40 @@ def test_the_study_command_names_bad_input(tmp_path, capsys):
 def test_a_bad_study_is_named_before_anything_runs(tiny_experiment, tmp_path, changes, message):
     with pytest.raises(S.StudyError, match=message):
         S.load_study(_study_file(tmp_path, tiny_experiment, **changes))
+
+
+def test_a_unit_another_process_holds_is_skipped_and_a_stale_lock_taken_over(
+    tiny_experiment, tmp_path, monkeypatch
+):
+    """A live process's lock keeps the unit from this invocation (two `vtenv study` on one
+    directory never train the same run); a lock whose process is gone is taken over."""
+    study = S.load_study(_study_file(tmp_path, tiny_experiment, seeds=[3, 4], robustness={}))
+    out = tmp_path / "out"
+    locks = out / "runs" / ".locks"
+    locks.mkdir(parents=True)
+    parent = os.getppid()  # alive, and not this process
+    (locks / "tiny_seed_4.lock").write_text(f"{parent}\n")
+    (locks / "tiny_seed_3.lock").write_text("999999999\n")  # no such process
+    messages = []
+    report = S.run_study(study, out, log=messages.append)
+    assert (out / "runs/tiny/seed_3/heldout.json").is_file()
+    assert not (out / "runs/tiny/seed_4").exists()
+    assert "tiny seed 4: another process is running it; skipped" in messages
+    assert report["heldout"]["tiny"]["lateral_force_rms_kN"]["runs"] == 1
+    assert report["best_agent"] is None  # seed 4 is missing: not ranked
+    assert not (locks / "tiny_seed_3.lock").exists()  # released
+    assert (locks / "tiny_seed_4.lock").read_text() == f"{parent}\n"  # never touched
+
+
+@pytest.mark.slow
+def test_a_study_on_two_processes_gives_every_unit_once(tiny_experiment, tmp_path):
+    study = S.load_study(_study_file(tmp_path, tiny_experiment, robustness={}))
+    report = S.run_study(study, tmp_path / "out", jobs=2)
+    for seed in (3, 4):
+        info = json.loads((tmp_path / f"out/runs/tiny/seed_{seed}/run.json").read_text())
+        assert info["status"] == "finished" and info["seed"] == seed
+    assert report["heldout"]["tiny"]["lateral_force_rms_kN"]["runs"] == 2
+    assert set(report["heldout"]) == {"tiny", "passive", "skyhook"}
+    assert not list((tmp_path / "out/runs/.locks").iterdir())
+    with pytest.raises(ValueError, match="jobs = 0"):
+        S.run_study(study, tmp_path / "out", jobs=0)

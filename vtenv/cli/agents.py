@@ -57,6 +57,16 @@ def _timesteps(text: str) -> int:
     return value
 
 
+def _jobs(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number of processes >= 1")
+    return value
+
+
 def _seed(text: str) -> int:
     try:
         value = int(text)
@@ -232,6 +242,14 @@ def _add_study_command(commands, formatter) -> None:
         "--report-only", action="store_true", help="rewrite the report; train nothing"
     )
     study.add_argument("--progress", action="store_true", help="SB3 progress bars while training")
+    study.add_argument(
+        "--jobs",
+        type=_jobs,
+        default=1,
+        metavar="N",
+        help="run the study's units (experiment x seed, the baselines) on N processes "
+        "(default 1); each holds a lock, so two invocations never train the same run",
+    )
     study.add_argument(
         "--ship",
         default=None,
