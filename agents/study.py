@@ -409,7 +409,7 @@ def run_study(study: Study, out: str | Path, command: list[str] | None = None, l
         with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
             futures = [pool.submit(_run_unit, study, out, unit, command, False, _stderr_log)
                        for unit in units]  # fmt: skip
-            errors = [f.exception() for f in futures if f.exception() is not None]
+            errors = [e for f in futures if (e := f.exception()) is not None]
         if errors:
             raise errors[0]
     return write_report(study, out)

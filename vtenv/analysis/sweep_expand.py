@@ -118,6 +118,16 @@ def _validate_run(sweep: Sweep, data: dict, params: dict):
     return scenario
 
 
+def _claim_id(seen: dict, identifier: str, params: dict, sweep) -> None:
+    """Record ``identifier`` for ``params``; two parameter sets giving one run is an error."""
+    if identifier in seen:
+        raise SweepError(
+            f"{sweep.source}: runs {seen[identifier]} and {params} are the same run (every "
+            "swept value repeated?): expected distinct parameter sets"
+        )
+    seen[identifier] = params
+
+
 def expand(sweep: Sweep, check: bool = True) -> list[Run]:
     """Every run of ``sweep``, each scenario validated (``check``) before any run starts.
 
@@ -145,12 +155,7 @@ def expand(sweep: Sweep, check: bool = True) -> list[Run]:
         resolved = scenario.resolved() if scenario is not None else data
         options = dict(sweep.options)
         identifier = run_id(sweep.kind, options, resolved)
-        if identifier in seen:
-            raise SweepError(
-                f"{sweep.source}: runs {seen[identifier]} and {params} are the same run (every "
-                "swept value repeated?): expected distinct parameter sets"
-            )
-        seen[identifier] = params
+        _claim_id(seen, identifier, params, sweep)
         runs.append(
             Run(identifier, sweep.kind, params, data, sweep.base_dir, options, dict(sweep.files))
         )
@@ -263,11 +268,6 @@ def _expand_evaluate(sweep: Sweep, check: bool) -> list[Run]:
         # same study has the same ids on every machine
         written = {**options, "controller": {**sweep.fixed, **params}["controller"]}
         identifier = run_id(sweep.kind, written, resolved)
-        if identifier in seen:
-            raise SweepError(
-                f"{sweep.source}: runs {seen[identifier]} and {params} are the same run (every "
-                "swept value repeated?): expected distinct parameter sets"
-            )
-        seen[identifier] = params
+        _claim_id(seen, identifier, params, sweep)
         runs.append(Run(identifier, sweep.kind, params, env, sweep.base_dir, options, {}))
     return runs
