@@ -341,6 +341,13 @@ def _train_and_evaluate(study: Study, out: Path, index: int, seed: int, command:
             path = run_dir / result_file(label)
             if path.is_file():
                 continue
+            if not (policy_dir / "model.zip").is_file():
+                # results resumed from a commit keep no policies (their .gitignore)
+                raise StudyError(
+                    f"{run_dir}: the run is finished but its policy {policy_dir / 'model.zip'} "
+                    f"is not here, and {path.name} still has to be evaluated with it; remove "
+                    f"{info_path} to train the run again"
+                )
             policy = TrainedPolicy(policy_dir)
             kwargs = study.evaluation_env_kwargs(experiment, condition)
             log(f"{name} seed {seed}: {label} on {kwargs}")
@@ -399,8 +406,10 @@ def run_study(study: Study, out: str | Path, command: list[str] | None = None, l
     out.mkdir(parents=True, exist_ok=True)
     command = command or ["vtenv", "study", study.source, "--out", str(out)]
     (out / "study.yaml").write_text(yaml.safe_dump(_resolved(study), sort_keys=False))
-    units = [(i, seed) for i in range(len(study.experiments)) for seed in study.seeds]
-    units.append(None)  # the baselines
+    # The baselines first: every agent is judged against them, so a study cut short (a session
+    # that ends, a machine that goes) still has its references; then experiment by experiment,
+    # so the experiments finished are whole ones, the only ones the report ranks.
+    units = [None] + [(i, seed) for i in range(len(study.experiments)) for seed in study.seeds]
     if jobs == 1:
         for unit in units:
             _run_unit(study, out, unit, command, progress_bar, log)

@@ -273,6 +273,12 @@ def ship_policy(
                          "best experiment with a held-out evaluation)")  # fmt: skip
     run_dir = out / shipped["run_dir"]
     policy_dir = run_dir / "best" if shipped["policy"] == "best" else run_dir
+    if not (policy_dir / "model.zip").is_file():
+        raise ShipError(
+            f"{policy_dir / 'model.zip'}: the shipped run's policy is not here (a study's "
+            f"committed results keep no policies): ship from the machine that trained it, or "
+            f"remove {run_dir} and run the study again to train and evaluate it here"
+        )
     tmp = dest.with_name(dest.name + ".tmp")
     if tmp.exists():
         shutil.rmtree(tmp)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -214,3 +216,52 @@ def test_a_study_on_two_processes_gives_every_unit_once(tiny_experiment, tmp_pat
     assert not list((tmp_path / "out/runs/.locks").iterdir())
     with pytest.raises(ValueError, match="jobs = 0"):
         S.run_study(study, tmp_path / "out", jobs=0)
+
+
+def test_the_baselines_run_first_then_experiment_by_experiment(tiny_experiment, tmp_path,
+                                                                 monkeypatch):  # fmt: skip
+    """A study cut short keeps its references and whole experiments (the only ones ranked)."""
+    study = S.load_study(_study_file(tmp_path, tiny_experiment, robustness={}))
+    study = dataclasses.replace(study, experiments=study.experiments * 2)
+    units = []
+    monkeypatch.setattr(S, "_run_unit", lambda study_, out, unit, *a: units.append(unit))
+    monkeypatch.setattr(S, "write_report", lambda study_, out: {})
+    S.run_study(study, tmp_path / "out")
+    assert units == [None, (0, 3), (0, 4), (1, 3), (1, 4)]
+
+
+COMMITTED_STUDY = Path(__file__).resolve().parents[2] / "agents/results/coupled_track_agents"
+
+
+def test_committed_results_resume_a_study_on_a_machine_without_its_policies(
+    tiny_experiment, tmp_path, monkeypatch
+):
+    """What a study directory's .gitignore leaves in git is enough to report the study again
+    without training or evaluating anything; what would need a policy that is not there is a
+    clear error, never a silent retraining or a shipped directory without its model."""
+    study = S.load_study(_study_file(tmp_path, tiny_experiment, seeds=[3], robustness={}))
+    trained = tmp_path / "trained"
+    report = S.run_study(study, trained, log=lambda m: None)
+    ignored = [line.rstrip("/") for line in (COMMITTED_STUDY / ".gitignore").read_text().split("\n")
+               if line and not line.startswith("#")]  # fmt: skip
+    assert "*.zip" in ignored
+    clone = tmp_path / "clone"
+    shutil.copytree(trained, clone, ignore=shutil.ignore_patterns(*ignored))
+    assert not list(clone.rglob("model.zip"))
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("trained or evaluated again")
+
+    monkeypatch.setattr("agents.training.train", refuse)
+    monkeypatch.setattr(S, "_evaluate", refuse)
+    again = S.run_study(study, clone, log=lambda m: None)
+    assert again["heldout"] == report["heldout"] and again["shipped"] == report["shipped"]
+    dest = tmp_path / "policies" / "tiny"
+    with pytest.raises(S.ShipError, match=r"best/model.zip: the shipped run's policy is not here"):
+        S.ship_policy(study, clone, dest)
+    assert not dest.exists() and not dest.with_name("tiny.tmp").exists()
+    monkeypatch.undo()  # the baselines are evaluated in the new condition; the agent cannot be
+    wider = dataclasses.replace(study, robustness={"fast": {"speed_kmh": 450}})
+    with pytest.raises(S.StudyError, match=r"robustness_fast.json still has to be evaluated"):
+        S.run_study(wider, clone, log=lambda m: None)
+    assert not (clone / "runs/tiny/seed_3/robustness_fast.json").exists()
