@@ -170,6 +170,23 @@ def _episode_estimates(study: Study, episodes: list[dict]) -> dict:
     return out
 
 
+def _stops_where_passive_stable(out: Path, run_dir: Path, label: str) -> dict | None:
+    """On the seeds of one condition where passive ran without a safety stop, how many the
+    agent stopped on: the must-show's "no safety stop where passive is stable", which the held
+    out seeds alone may leave empty (passive stops on all of them at 400 km/h)."""
+    agent_path, base_path = run_dir / result_file(label), out / "baselines" / result_file(label)
+    if not (agent_path.is_file() and base_path.is_file()):
+        return None
+    passive = json.loads(base_path.read_text())["controllers"].get("passive")
+    if passive is None:
+        return None
+    agent = json.loads(agent_path.read_text())["controllers"]["agent"]["episodes"]
+    stable = [a for a, p in zip(agent, passive["episodes"], strict=True)
+              if p.get("safety_stops", 0) == 0]  # fmt: skip
+    return {"passive_stable_episodes": len(stable),
+            "stops": sum(1 for a in stable if a.get("safety_stops", 0) > 0)}  # fmt: skip
+
+
 def _shipped(study: Study, out: Path, best_agent: str | None, heldout: dict) -> dict | None:
     """The one policy to ship: of the best experiment (by held-out IQM), the training seed with
     the best validation return. The held-out seeds never choose it (they would flatter it); it
@@ -192,14 +209,10 @@ def _shipped(study: Study, out: Path, best_agent: str | None, heldout: dict) -> 
     estimates = _episode_estimates(study, episodes)
     separation = _separations({"shipped": estimates, **heldout}, study.metrics, ["shipped"],
                               study.baselines)  # fmt: skip
-    stops_where_passive_stable = None
-    path = out / "baselines" / result_file("heldout")
-    if path.is_file():
-        passive = json.loads(path.read_text())["controllers"].get("passive")
-        if passive is not None:
-            stops_where_passive_stable = sum(
-                1 for a, p in zip(episodes, passive["episodes"], strict=True)
-                if p.get("safety_stops", 0) == 0 and a.get("safety_stops", 0) > 0)  # fmt: skip
+    where_passive_stable = {}
+    for label in ("heldout", *study.robustness):
+        if counts := _stops_where_passive_stable(out, run_dir, label):
+            where_passive_stable[label] = counts
     name = study.experiment_name(experiment)
     return {
         "experiment": name,
@@ -210,7 +223,8 @@ def _shipped(study: Study, out: Path, best_agent: str | None, heldout: dict) -> 
         f"({score:.1f}); the held-out seeds do not choose",
         "heldout": estimates,
         "separation": separation,
-        "safety_stops_where_passive_stable": stops_where_passive_stable,
+        "safety_stops_where_passive_stable": where_passive_stable.get("heldout", {}).get("stops"),
+        "where_passive_stable": where_passive_stable,
         "reproduce": f"vtenv train {name} --seed {seed} --out runs/{name}_seed{seed}",
     }
 
@@ -395,9 +409,13 @@ def format_report(report: dict, study: Study) -> str:
         for row in shipped["separation"]:
             lines.append(f"| {row['baseline']} | {row['metric']} | "
                          f"{'yes' if row['agent_better_without_overlap'] else 'no'} |")  # fmt: skip
-        stops = shipped["safety_stops_where_passive_stable"]
-        if stops is not None:
-            lines += ["", f"Safety stops on held-out seeds where passive ran without one: {stops}"]
+        if shipped.get("where_passive_stable"):
+            lines += ["", "Safety stops of the shipped policy on the seeds where passive ran "
+                      "without one:", "", "| condition | passive stable | shipped stops there |",
+                      "|---|---|---|"]  # fmt: skip
+            for label, counts in shipped["where_passive_stable"].items():
+                lines.append(f"| {label} | {counts['passive_stable_episodes']} of "
+                             f"{len(report['heldout_seeds'])} | {counts['stops']} |")  # fmt: skip
         lines += ["", f"Reproduce: `{shipped['reproduce']}` (then its `{shipped['policy']}/`)"]
     return "\n".join(lines)
 

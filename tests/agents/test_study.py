@@ -87,7 +87,18 @@ def test_a_tiny_study_trains_evaluates_reports_and_resumes(tiny_experiment, tmp_
         shipped["reproduce"]
         == f"vtenv train tiny --seed {shipped['seed']} --out runs/tiny_seed{shipped['seed']}"
     )
-    assert isinstance(shipped["safety_stops_where_passive_stable"], int)
+    # its safety stops where passive ran without one, per condition, counted from the files
+    for label in ("heldout", "fast"):
+        name = S.result_file(label)
+        agent = json.loads((out / shipped["run_dir"] / name).read_text())["controllers"]["agent"]
+        passive = json.loads((out / "baselines" / name).read_text())["controllers"]["passive"]
+        stable = [i for i, e in enumerate(passive["episodes"]) if e["safety_stops"] == 0]
+        stops = sum(agent["episodes"][i]["safety_stops"] > 0 for i in stable)
+        assert shipped["where_passive_stable"][label] == {
+            "passive_stable_episodes": len(stable), "stops": stops}  # fmt: skip
+    assert shipped["safety_stops_where_passive_stable"] == shipped["where_passive_stable"][
+        "heldout"]["stops"]  # fmt: skip
+    assert "| fast | " in (out / "study.md").read_text()
     assert "## Shipped policy: tiny seed" in (out / "study.md").read_text()
 
     # a second invocation trains and evaluates nothing again
