@@ -257,6 +257,9 @@ def write_report(study: Study, out: str | Path) -> dict:
         "robustness": robustness,
         "runs": _runs_summary(study, out),
         "best_agent": ranked[0] if ranked else None,
+        # the best against the other ranked experiments, as an agent against a baseline: a
+        # ranking by IQM alone would call a difference inside the intervals a win
+        "best_against_agents": _separations(heldout, study.metrics, ranked[:1], ranked[1:]),
         "incomplete_agents": [a for a in agents if a not in complete],
         "shipped": _shipped(study, out, ranked[0] if ranked else None, heldout),
         "learning_curves": _curves(study, out),
@@ -395,6 +398,12 @@ def format_report(report: dict, study: Study) -> str:
             wall = f"{r['wall_time_s']:.0f}" if r["wall_time_s"] is not None else "-"
             lines.append(f"| {name} | {r['seed']} | {r['status']} | {wall} | {r['env_steps']} |")
     lines += ["", f"Best agent by the IQM of {study.metrics[0]}: {report['best_agent']}"]
+    if report.get("best_against_agents"):
+        lines += ["", "| best agent | other agent | metric | best better, no overlap |",
+                  "|---|---|---|---|"]  # fmt: skip
+        for row in report["best_against_agents"]:
+            lines.append(f"| {row['agent']} | {row['baseline']} | {row['metric']} | "
+                         f"{'yes' if row['agent_better_without_overlap'] else 'no'} |")  # fmt: skip
     if report.get("incomplete_agents"):
         lines += ["", "Not ranked, not every training seed evaluated yet: "
                   + ", ".join(report["incomplete_agents"])]  # fmt: skip

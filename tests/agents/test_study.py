@@ -276,3 +276,26 @@ def test_committed_results_resume_a_study_on_a_machine_without_its_policies(
     with pytest.raises(S.StudyError, match=r"robustness_fast.json still has to be evaluated"):
         S.run_study(wider, clone, log=lambda m: None)
     assert not (clone / "runs/tiny/seed_3/robustness_fast.json").exists()
+
+
+def test_the_best_agent_is_set_against_the_other_ranked_agents(tiny_experiment, tmp_path):
+    """Ranking by IQM alone would call a difference inside the intervals a win: the report
+    says, metric by metric, whether the best agent's interval lies wholly below each other's."""
+    other = tmp_path / "tiny_fast.yaml"
+    other.write_text(tiny_experiment.read_text().replace("lin_3e-4", "lin_3e-3"))
+    study = S.load_study(_study_file(tmp_path, tiny_experiment, robustness={}))
+    study = dataclasses.replace(study, experiments=(*study.experiments,
+                                                    *S.load_study(_study_file(
+                                                        tmp_path, other)).experiments))  # fmt: skip
+    report = S.run_study(study, tmp_path / "out", log=lambda m: None)
+    heldout, primary = report["heldout"], study.metrics[0]
+    best = report["best_agent"]
+    (worse,) = {"tiny", "tiny_fast"} - {best}
+    assert heldout[best][primary]["value"] <= heldout[worse][primary]["value"]
+    rows = report["best_against_agents"]
+    assert [(r["agent"], r["baseline"], r["metric"]) for r in rows] == [
+        (best, worse, m) for m in study.metrics]  # fmt: skip
+    for row in rows:
+        a, b = heldout[best][row["metric"]], heldout[worse][row["metric"]]
+        assert row["agent_better_without_overlap"] == (a["high"] < b["low"])
+    assert "| best agent | other agent |" in (tmp_path / "out/study.md").read_text()
