@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -135,3 +136,25 @@ def test_the_study_tables_come_from_study_json(tmp_path):
     path.write_text(json.dumps({"heldout": {}}))
     with pytest.raises(ReportError, match="no 'robustness'"):
         study_table(path)
+
+
+ROOT = Path(__file__).resolve().parents[2]
+#: The committed results each README table is written from (the README names them too).
+README_TABLE_SOURCES = {
+    "comparison": lambda: comparison_table(ROOT / "agents/results/evaluate.json"),
+    "speed-sweep": lambda: sweep_table(
+        [ROOT / "agents/results/sweep.json", ROOT / "agents/results/sweep_high.json"]
+    ),
+    "study": lambda: study_table(ROOT / "agents/results/coupled_track_agents/study.json"),
+}
+
+
+@pytest.mark.parametrize("marker", sorted(README_TABLE_SOURCES))
+def test_the_readme_tables_are_the_committed_results(marker):
+    """A published number is the one its committed result file gives: a README table that was
+    not rewritten (`vtenv readme-tables`) after its results changed fails here."""
+    readme = (ROOT / "README.md").read_text()
+    table = README_TABLE_SOURCES[marker]()
+    assert replace_between_markers(readme, marker, table) == readme, (
+        f"README's {marker} table is stale: run vtenv readme-tables"
+    )

@@ -3,7 +3,7 @@ env_id: vtenv/YawDamper-v0
 seed: 5
 description: PPO, 2 antisymmetric actuators, lumped track, randomised, judged on the
   flexible track
-source: /work/wt17run/vtenv/configs/experiments/ppo_coupled.yaml
+source: /work/main/vtenv/configs/experiments/ppo_coupled.yaml
 evaluation:
   seed_start: 50000
   episodes: 3
