@@ -365,6 +365,13 @@ def _metric_table(study: Study, rows: dict[str, dict]) -> list[str]:
     return lines
 
 
+def _separation_lines(rows: list[dict], agent_column: bool = True) -> list[str]:
+    """The Markdown rows of a separation table (_separations), agent column first or left out."""
+    return [("| " + (f"{r['agent']} | " if agent_column else "") + f"{r['baseline']} | "
+             f"{r['metric']} | {'yes' if r['agent_better_without_overlap'] else 'no'} |")
+            for r in rows]  # fmt: skip
+
+
 def format_report(report: dict, study: Study) -> str:
     """The Markdown tables of study.md."""
     lines = [f"# Study {report['name']}", "",
@@ -380,9 +387,7 @@ def format_report(report: dict, study: Study) -> str:
         "| agent | baseline | metric | better, no overlap |",
         "|---|---|---|---|",
     ]
-    for row in report["separation"]:
-        lines.append(f"| {row['agent']} | {row['baseline']} | {row['metric']} | "
-                     f"{'yes' if row['agent_better_without_overlap'] else 'no'} |")  # fmt: skip
+    lines += _separation_lines(report["separation"])
     for label, estimates in report["robustness"].items():
         lines += ["", f"## Robustness: {label} {study.robustness[label]}", "",
                   *_metric_table(study, estimates)]  # fmt: skip
@@ -401,9 +406,7 @@ def format_report(report: dict, study: Study) -> str:
     if report.get("best_against_agents"):
         lines += ["", "| best agent | other agent | metric | best better, no overlap |",
                   "|---|---|---|---|"]  # fmt: skip
-        for row in report["best_against_agents"]:
-            lines.append(f"| {row['agent']} | {row['baseline']} | {row['metric']} | "
-                         f"{'yes' if row['agent_better_without_overlap'] else 'no'} |")  # fmt: skip
+        lines += _separation_lines(report["best_against_agents"])
     if report.get("incomplete_agents"):
         lines += ["", "Not ranked, not every training seed evaluated yet: "
                   + ", ".join(report["incomplete_agents"])]  # fmt: skip
@@ -415,9 +418,7 @@ def format_report(report: dict, study: Study) -> str:
                   *_metric_table(study, {"shipped": shipped["heldout"]}), "",
                   "| baseline | metric | shipped better, no overlap |",
                   "|---|---|---|"]  # fmt: skip
-        for row in shipped["separation"]:
-            lines.append(f"| {row['baseline']} | {row['metric']} | "
-                         f"{'yes' if row['agent_better_without_overlap'] else 'no'} |")  # fmt: skip
+        lines += _separation_lines(shipped["separation"], agent_column=False)
         if shipped.get("where_passive_stable"):
             lines += ["", "Safety stops of the shipped policy on the seeds where passive ran "
                       "without one:", "", "| condition | passive stable | shipped stops there |",
